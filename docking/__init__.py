@@ -1,0 +1,1 @@
+"""Mode-based hybrid docking of surface vessels, built on :mod:`hybrid`."""

@@ -1,0 +1,60 @@
+"""The one error type for bad parameters and scenarios.
+
+Every model validates its parameters once, when they are built, and raises
+:class:`ConfigError` with a message that names the field and what is allowed,
+e.g. ``vessel.mass: must be > 0 kg, got -1``. The CLI turns it into one line
+and exit code 2.
+"""
+
+
+class ConfigError(ValueError):
+    """A parameter or scenario value is missing, of the wrong kind, or out of range."""
+
+    def __init__(self, field, problem):
+        self.field = field
+        self.problem = problem
+        super().__init__(f"{field}: {problem}")
+
+
+def check_positive(field, value, unit=""):
+    """Return ``float(value)`` if it is finite and > 0, else raise ConfigError."""
+    v = _as_float(field, value)
+    if not v > 0:
+        raise ConfigError(field, f"must be > 0{' ' + unit if unit else ''}, got {value!r}")
+    return v
+
+
+def check_nonnegative(field, value, unit=""):
+    """Return ``float(value)`` if it is finite and >= 0, else raise ConfigError."""
+    v = _as_float(field, value)
+    if not v >= 0:
+        raise ConfigError(field, f"must be >= 0{' ' + unit if unit else ''}, got {value!r}")
+    return v
+
+
+def check_range(field, value, lo, hi, unit=""):
+    """Return ``float(value)`` if lo <= value <= hi, else raise ConfigError."""
+    v = _as_float(field, value)
+    if not lo <= v <= hi:
+        raise ConfigError(field, f"must be in [{lo}, {hi}]{' ' + unit if unit else ''}, got {value!r}")
+    return v
+
+
+def check_choice(field, value, choices):
+    """Return ``value`` if it is one of ``choices``, else raise ConfigError."""
+    if value not in choices:
+        allowed = ", ".join(repr(c) for c in choices)
+        raise ConfigError(field, f"must be one of {allowed}, got {value!r}")
+    return value
+
+
+def _as_float(field, value):
+    if isinstance(value, bool):
+        raise ConfigError(field, f"must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(field, f"must be a number, got {value!r}") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ConfigError(field, f"must be finite, got {value!r}")
+    return v
