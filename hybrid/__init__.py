@@ -1,0 +1,25 @@
+"""hybrid: hybrid dynamical systems in the Goebel-Sanfelice-Teel framework, on scipy.
+
+    x' = f(x)  for x in C,        x+ = g(x)  for x in D
+
+>>> import numpy as np, hybrid
+>>> from hybrid.sets import Sublevel
+>>> H = hybrid.HybridSystem(lambda x: np.array([1.0]), lambda x: np.array([0.0]),
+...                         flow_set=Sublevel(lambda x: x[0] - 1.0),
+...                         jump_set=Sublevel(lambda x: 1.0 - x[0]))
+>>> sol = hybrid.solve(H, [0.0], (0.0, 3.5))
+>>> [round(float(t), 12) for t in sol.jump_times]
+[1.0, 2.0, 3.0]
+"""
+
+from . import sets
+from .sets import Sublevel, Superlevel, everywhere, nowhere
+from .solution import FlowSegment, HybridSolution, TerminationCause
+from .solver import METHODS, PRIORITIES, solve
+from .system import HybridSystem
+
+__all__ = [
+    "HybridSystem", "HybridSolution", "FlowSegment", "TerminationCause", "solve",
+    "METHODS", "PRIORITIES", "sets", "Sublevel", "Superlevel", "everywhere", "nowhere",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,248 @@
+"""Solutions on hybrid time domains.
+
+A hybrid time domain is a union of intervals ``[t_j, t_{j+1}] x {j}``. A
+:class:`HybridSolution` stores its samples as arrays ``t``, ``j``, ``x`` in
+time order; a jump at time ``t_k`` shows as two consecutive samples with the
+same ``t`` and ``j`` raised by one. Everything is read-only.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["TerminationCause", "FlowSegment", "HybridSolution"]
+
+
+class TerminationCause(enum.Enum):
+    """Why a solution ended."""
+
+    #: t reached the end of t_span.
+    T_END = "T_END"
+    #: j reached j_max.
+    J_END = "J_END"
+    #: the state is in neither C nor D (or the flow leaves C at once outside D).
+    NOT_IN_C_OR_D = "NOT_IN_C_OR_D"
+    #: too many jumps with too little flow between them (Zeno or chattering).
+    ZENO = "ZENO"
+    #: the state became infinite or NaN.
+    BLOWUP = "BLOWUP"
+    #: the ODE solver failed (its message is kept).
+    SOLVER_FAILED = "SOLVER_FAILED"
+
+    def __str__(self):
+        return self.value
+
+    @property
+    def is_failure(self):
+        """True for ZENO, BLOWUP and SOLVER_FAILED."""
+        return self in (TerminationCause.ZENO, TerminationCause.BLOWUP, TerminationCause.SOLVER_FAILED)
+
+
+def _frozen(a):
+    a = np.asarray(a)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class FlowSegment:
+    """One flow interval ``[t_start, t_end] x {j}``.
+
+    Attributes
+    ----------
+    j : int
+    t : ndarray, shape (m,)
+        Sample times (solver steps and the end point).
+    x : ndarray, shape (m, n)
+    dense : scipy.integrate.OdeSolution or None
+        Continuous interpolant over ``[t_start, t_end]`` (None for a
+        zero-length flow or when dense output was not requested).
+    """
+
+    j: int
+    t: np.ndarray
+    x: np.ndarray
+    dense: object = None
+
+    @property
+    def t_start(self):
+        return float(self.t[0])
+
+    @property
+    def t_end(self):
+        return float(self.t[-1])
+
+    @property
+    def length(self):
+        """Flow time ``t_end - t_start`` (0 for an instantaneous visit)."""
+        return float(self.t[-1] - self.t[0])
+
+    def __call__(self, t):
+        """State at time(s) ``t`` in ``[t_start, t_end]``, shape (n,) or (len(t), n)."""
+        t_arr = np.asarray(t, dtype=float)
+        lo, hi = self.t[0], self.t[-1]
+        span = max(abs(lo), abs(hi), 1.0) * 1e-12
+        if np.any(t_arr < lo - span) or np.any(t_arr > hi + span):
+            raise ValueError(f"t={t} is outside the flow interval [{lo}, {hi}] of j={self.j}")
+        if self.dense is None:
+            if self.t.size == 1:
+                return np.broadcast_to(self.x[0], t_arr.shape + self.x.shape[1:]).copy()
+            out = np.stack([np.interp(t_arr, self.t, self.x[:, k]) for k in range(self.x.shape[1])], axis=-1)
+            return out
+        out = self.dense(np.clip(t_arr, lo, hi))
+        return out.T if t_arr.ndim else out
+
+
+class HybridSolution:
+    """A solution of a hybrid system on a hybrid time domain.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Sample times, non-decreasing.
+    j : ndarray of int, shape (N,)
+        Jump counter at each sample, non-decreasing.
+    x : ndarray, shape (N, n)
+        States; ``x[k]`` is the state at ``(t[k], j[k])``.
+    termination : TerminationCause
+    message : str
+        Human-readable reason, with time and state for failures.
+    segments : tuple of FlowSegment
+        One per value of j, in order.
+    nfev : int
+        Flow-map evaluations made by the ODE solver.
+    nsteps : int
+        Accepted ODE solver steps.
+    """
+
+    __slots__ = ("t", "j", "x", "termination", "message", "segments", "state_names",
+                 "nfev", "nsteps", "_jump_idx", "__weakref__")
+
+    def __init__(self, t, j, x, termination, message, segments, state_names=None, nfev=0, nsteps=0):
+        t = np.asarray(t, dtype=float)
+        j = np.asarray(j, dtype=int)
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 1:
+            x = x.reshape(-1, 1)
+        if not (t.shape[0] == j.shape[0] == x.shape[0]):
+            raise ValueError("t, j and x must have the same number of samples")
+        object.__setattr__(self, "t", _frozen(t))
+        object.__setattr__(self, "j", _frozen(j))
+        object.__setattr__(self, "x", _frozen(x))
+        object.__setattr__(self, "termination", TerminationCause(termination))
+        object.__setattr__(self, "message", str(message))
+        object.__setattr__(self, "segments", tuple(segments))
+        object.__setattr__(self, "state_names", None if state_names is None else tuple(state_names))
+        object.__setattr__(self, "nfev", int(nfev))
+        object.__setattr__(self, "nsteps", int(nsteps))
+        idx = np.nonzero(np.diff(j) > 0)[0] + 1 if j.size > 1 else np.zeros(0, dtype=int)
+        object.__setattr__(self, "_jump_idx", _frozen(idx))
+
+    def __setattr__(self, name, value):
+        raise AttributeError("HybridSolution is immutable")
+
+    def __delattr__(self, name):
+        raise AttributeError("HybridSolution is immutable")
+
+    # -- jumps -----------------------------------------------------------------------
+    @property
+    def jump_indices(self):
+        """Indices k with ``j[k] = j[k-1] + 1``: ``x[k-1]`` is before and ``x[k]`` after the jump."""
+        return self._jump_idx
+
+    @property
+    def jump_times(self):
+        """Times of the jumps, in order (repeated for several jumps at one time)."""
+        return _frozen(self.t[self._jump_idx])
+
+    @property
+    def jump_count(self):
+        """Number of jumps, ``j[-1] - j[0]``."""
+        return int(self.j[-1] - self.j[0]) if self.j.size else 0
+
+    @property
+    def pre_jump_states(self):
+        """States just before each jump, shape (jump_count, n)."""
+        return _frozen(self.x[self._jump_idx - 1])
+
+    @property
+    def post_jump_states(self):
+        """States just after each jump, shape (jump_count, n)."""
+        return _frozen(self.x[self._jump_idx])
+
+    # -- flows -----------------------------------------------------------------------
+    @property
+    def flow_lengths(self):
+        """Length of each flow interval ``t_{j+1} - t_j``, one per segment (right for any t0)."""
+        return _frozen(np.array([s.length for s in self.segments]))
+
+    @property
+    def total_flow_time(self):
+        return float(self.t[-1] - self.t[0])
+
+    # -- ends --------------------------------------------------------------------------
+    @property
+    def t_final(self):
+        return float(self.t[-1])
+
+    @property
+    def j_final(self):
+        return int(self.j[-1])
+
+    @property
+    def x_final(self):
+        return self.x[-1]
+
+    @property
+    def success(self):
+        """True unless the run ended in ZENO, BLOWUP or SOLVER_FAILED."""
+        return not self.termination.is_failure
+
+    # -- access ------------------------------------------------------------------------
+    def segment(self, j):
+        """The flow segment with jump counter ``j``."""
+        j0 = int(self.j[0])
+        k = int(j) - j0
+        if not 0 <= k < len(self.segments):
+            raise IndexError(f"j={j} is outside the solution's jumps [{j0}, {j0 + len(self.segments) - 1}]")
+        return self.segments[k]
+
+    def select(self, j):
+        """``(t, x)`` samples of the flow interval with jump counter ``j``."""
+        s = self.segment(j)
+        return s.t, s.x
+
+    def __getitem__(self, j):
+        return self.segment(j)
+
+    def interpolate(self, t, j=None):
+        """State at hybrid time ``(t, j)``.
+
+        If ``j`` is omitted, the latest ``j`` whose flow interval contains ``t``
+        is used (the state after all jumps at ``t``).
+        """
+        if j is None:
+            candidates = [s for s in self.segments if s.t_start <= t <= s.t_end]
+            if not candidates:
+                raise ValueError(f"t={t} is outside the solution's time span [{self.t[0]}, {self.t[-1]}]")
+            return candidates[-1](t)
+        return self.segment(j)(t)
+
+    def state(self, name):
+        """The column of state ``name`` (needs state_names)."""
+        if self.state_names is None:
+            raise KeyError("solution has no state_names")
+        try:
+            return self.x[:, self.state_names.index(name)]
+        except ValueError:
+            raise KeyError(f"no state {name!r}; states are {', '.join(self.state_names)}") from None
+
+    def __len__(self):
+        return self.t.size
+
+    def __repr__(self):
+        return (f"<HybridSolution: {self.t.size} samples, t in [{self.t[0]:.6g}, {self.t[-1]:.6g}], "
+                f"{self.jump_count} jumps, termination {self.termination}>")
