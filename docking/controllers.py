@@ -1,0 +1,623 @@
+"""The controller bank of the mode-based docking controller (Steinsvik 2019, ch. 4).
+
+Pure functions on plain floats; each cites its equation. Frames: poses and
+reference states in NED (N, E, psi); velocities and forces in the body frame
+(x bow, y starboard); ``R(psi)`` maps body -> NED (thesis 2.2), so a NED force
+``f`` is ``R(psi)^T f`` in the body frame. Thesis typos and sign questions are
+discussed in ``docs/thesis-notes.md`` (A1...A19); the readings chosen here are
+noted where they matter.
+
+Contents
+--------
+DP (2.14)-(2.18), (4.1)
+    :class:`DPGains`, :func:`dp_gains` (pole placement), :func:`dp_terms`,
+    :func:`dp_control`, :func:`integrator_derivative`.
+Berthing and quayside (4.2)-(4.6)
+    :class:`BerthingParams`, :func:`bias_ned`, :func:`berthing_force_ned`,
+    :func:`berthing_force`, :func:`to_ned`, :func:`to_body`.
+Unberthing (4.7)-(4.10)
+    :func:`reset_target` (the reset of section 4.3), :func:`unberthing_force`
+    (UNB2, 4.8-4.9), :class:`WindFeedforwardParams`, :func:`wind_load_estimate`,
+    :func:`wind_feedforward_ned`.
+Switching guards (section 4.4), signed, ``h <= 0`` means "switch"
+    :func:`prepare_walls`, :func:`wall_distances`, :func:`arrival_guard`,
+    :func:`sw1_guard`, :func:`sw2_guard`, :func:`handover_guard`.
+
+Walls. A wall is ``((N, E), beta)`` (or an object with ``.point`` and
+``.beta``): a point on the wall line and ``beta``, the direction *into* the
+quay (NED, rad). Penetration ``p = ((N, E) - point) . (cos beta, sin beta)``,
+distance to the wall ``-p``. The thesis corner is ``((3, 5), 0)`` and
+``((3, 5), pi/2)``: walls N = 3 and E = 5, the vessel berths at N < 3, E < 5.
+
+PID integrator state (3 states, NED): ``z = integral of eta - eta_d`` with the
+heading error wrapped, ``z' = eta~`` in DP and ``z' = 0`` outside DP (4.1);
+units m s, m s, rad s.
+
+Default DP tuning for Cybership 3 (our proposal, the thesis gives none):
+``omega_n = 0.3`` rad/s, ``zeta = 1`` in every DOF; see
+``docs/thesis-notes.md`` section 7.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from docking.errors import ConfigError, check_choice, check_nonnegative, check_positive
+
+__all__ = [
+    "DEFAULT_DP_OMEGA_N",
+    "DEFAULT_DP_ZETA",
+    "DPGains",
+    "dp_gains",
+    "dp_terms",
+    "dp_control",
+    "integrator_derivative",
+    "BerthingParams",
+    "bias_ned",
+    "berthing_force_ned",
+    "berthing_force",
+    "to_ned",
+    "to_body",
+    "reset_target",
+    "WindFeedforwardParams",
+    "wind_load_estimate",
+    "wind_feedforward_ned",
+    "unberthing_force",
+    "prepare_walls",
+    "wall_distances",
+    "arrival_guard",
+    "sw1_guard",
+    "sw2_guard",
+    "handover_guard",
+    "wrap_angle",
+]
+
+#: DP closed-loop natural frequency for Cybership 3 (rad/s), our proposal.
+DEFAULT_DP_OMEGA_N = 0.3
+#: DP closed-loop relative damping, our proposal.
+DEFAULT_DP_ZETA = 1.0
+
+_PI = math.pi
+_TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(a):
+    """Wrap an angle to [-pi, pi) (rad)."""
+    return (a + _PI) % _TWO_PI - _PI
+
+
+# ---------------------------------------------------------------------------
+# small 3x3 helpers on tuples (no per-call numpy in the hot path)
+# ---------------------------------------------------------------------------
+
+def _matrix3(field, m):
+    try:
+        rows = [tuple(float(v) for v in row) for row in m]
+    except (TypeError, ValueError):
+        raise ConfigError(field, f"must be a 3x3 matrix of numbers, got {m!r}") from None
+    if len(rows) != 3 or any(len(r) != 3 for r in rows):
+        raise ConfigError(field, "must be a 3x3 matrix")
+    for i, r in enumerate(rows):
+        for j, v in enumerate(r):
+            if not math.isfinite(v):
+                raise ConfigError(f"{field}[{i}][{j}]", f"must be finite, got {v!r}")
+    return tuple(rows)
+
+
+def _mv(m, x0, x1, x2):
+    a, b, c = m
+    return (
+        a[0] * x0 + a[1] * x1 + a[2] * x2,
+        b[0] * x0 + b[1] * x1 + b[2] * x2,
+        c[0] * x0 + c[1] * x1 + c[2] * x2,
+    )
+
+
+def to_body(f_ned, psi):
+    """NED vector (F_N, F_E, N_z) -> body (X, Y, N_z): ``R(psi)^T f`` (2.2)."""
+    c = math.cos(psi)
+    s = math.sin(psi)
+    fn, fe = f_ned[0], f_ned[1]
+    return (c * fn + s * fe, -s * fn + c * fe, f_ned[2])
+
+
+def to_ned(f_body, psi):
+    """Body vector (X, Y, N_z) -> NED (F_N, F_E, N_z): ``R(psi) f`` (2.2)."""
+    c = math.cos(psi)
+    s = math.sin(psi)
+    x, y = f_body[0], f_body[1]
+    return (c * x - s * y, s * x + c * y, f_body[2])
+
+
+# ---------------------------------------------------------------------------
+# DP: PID with reference feed-forward, (2.14)-(2.18), (4.1)
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class DPGains:
+    """Gains of the DP law (2.16) and the feed-forward model (2.17).
+
+    ``Kp`` (N/m, N/m, N m/rad), ``Kd`` (N s/m, ..., N m s/rad), ``Ki``
+    (N/(m s), ...) act on body-frame errors; ``M`` (kg, kg m^2) and ``D``
+    (N s/m, ...) are the vessel model used by the feed-forward
+    ``tau_ff = M nu_d' + D nu_d``. All 3x3, stored as tuples of tuples.
+    """
+
+    Kp: tuple
+    Kd: tuple
+    Ki: tuple
+    M: tuple
+    D: tuple
+
+    def __post_init__(self):
+        for name in ("Kp", "Kd", "Ki", "M", "D"):
+            object.__setattr__(self, name, _matrix3(f"control.{name}", getattr(self, name)))
+
+
+def dp_gains(M, D, omega_n=DEFAULT_DP_OMEGA_N, zeta=DEFAULT_DP_ZETA, method="fossen"):
+    """PID gains by pole placement on the linear model ``M nu' + D nu = tau``.
+
+    ``method="fossen"`` (Fossen 2021, section 15; REFERENCES.md)::
+
+        Kp = M W^2,  Kd = 2 Z W M - D,  Ki = (W / 10) Kp
+
+    with ``W = diag(omega_n)``, ``Z = diag(zeta)`` (scalars broadcast). For a
+    scalar ``omega_n``, ``zeta`` the closed loop of the linear model (body
+    frame, small heading change) is exactly
+    ``M (s^3 + 2 zeta w s^2 + w^2 s + w^3/10) = 0`` even with coupled M, D
+    (each root three times). This is *not* the same as
+    ``(s^2 + 2 zeta w s + w^2)(s + w/10)``: for w = 0.3 rad/s, zeta = 1 the
+    roots are -0.384, -0.176, -0.040 rad/s (all real, no overshoot).
+
+    ``method="exact"`` places the poles exactly at the roots of
+    ``(s^2 + 2 zeta w s + w^2)(s + w/10)``::
+
+        Kd = M (2 Z W + W/10) - D,  Kp = M W^2 (I + 2 Z / 10),  Ki = M W^3 / 10
+
+    (exact for scalar omega_n/zeta; per-DOF values are exact when M and D are
+    diagonal).
+
+    Parameters
+    ----------
+    M, D : 3x3 array-like
+        Mass (incl. added mass) and linear damping, SI.
+    omega_n : float or 3 floats
+        Closed-loop natural frequency per DOF (surge, sway, yaw), rad/s, > 0.
+    zeta : float or 3 floats
+        Closed-loop relative damping, > 0.
+    method : {"fossen", "exact"}
+
+    Returns
+    -------
+    DPGains
+    """
+    check_choice("control.method", method, ("fossen", "exact"))
+    M = _matrix3("vessel.M", M)
+    D = _matrix3("vessel.D", D)
+    w = _broadcast3("control.omega_n", omega_n, check_positive, "rad/s")
+    z = _broadcast3("control.zeta", zeta, check_positive, "")
+    Kp, Kd, Ki = [], [], []
+    for i in range(3):
+        # row i of (M W^k): M[i][j] * w[j]^k (the gain multiplies error component j)
+        if method == "fossen":
+            kp = [M[i][j] * w[j] ** 2 for j in range(3)]
+            kd = [2.0 * z[j] * w[j] * M[i][j] - D[i][j] for j in range(3)]
+            ki = [w[j] / 10.0 * kp[j] for j in range(3)]
+        else:
+            kp = [M[i][j] * w[j] ** 2 * (1.0 + 2.0 * z[j] / 10.0) for j in range(3)]
+            kd = [M[i][j] * (2.0 * z[j] * w[j] + w[j] / 10.0) - D[i][j] for j in range(3)]
+            ki = [M[i][j] * w[j] ** 3 / 10.0 for j in range(3)]
+        Kp.append(kp)
+        Kd.append(kd)
+        Ki.append(ki)
+    return DPGains(Kp, Kd, Ki, M, D)
+
+
+def _broadcast3(field, value, check, unit):
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        value = (value, value, value)
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise ConfigError(field, f"must be a number or 3 numbers, got {value!r}") from None
+    if len(items) != 3:
+        raise ConfigError(field, f"must have 3 entries (surge, sway, yaw), got {len(items)}")
+    return tuple(check(f"{field}[{i}]", v, unit) for i, v in enumerate(items))
+
+
+def integrator_derivative(eta, eta_d, dp_enabled):
+    """Derivative of the PID integrator state z (NED) (2.16), frozen outside DP (4.1).
+
+    Returns ``eta - eta_d`` (heading wrapped to [-pi, pi)) when ``dp_enabled``,
+    else ``(0, 0, 0)``: the state is held, not reset, and resumes when DP returns.
+    """
+    if not dp_enabled:
+        return (0.0, 0.0, 0.0)
+    return (eta[0] - eta_d[0], eta[1] - eta_d[1], wrap_angle(eta[2] - eta_d[2]))
+
+
+def dp_terms(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):
+    """The DP PID term (2.16) and the reference feed-forward (2.17), body frame.
+
+    ::
+
+        eta~  = R(psi)^T (eta - eta_d)          heading wrapped     (2.14)
+        nu_d  = R(psi)^T eta_d'                                     (2.15)
+        nu~   = nu - nu_d
+        nu_d' = R(psi)^T eta_d'' - S(r) R(psi)^T eta_d'
+        tau_PID = -Kp eta~ - Kd nu~ - Ki R(psi)^T z                 (2.16), (4.1)
+        tau_ff  = M nu_d' + D nu_d                                  (2.17)
+
+    Rotation is by the measured heading psi (the thesis's (2.14) writes
+    R^T(psi_d); they agree when the heading is tracked). The integral ``z`` is
+    the NED error integral (:func:`integrator_derivative`), rotated with psi.
+    ``S(r) = [[0, -r, 0], [r, 0, 0], [0, 0, 0]]`` with r = nu[2] the yaw rate.
+
+    Parameters
+    ----------
+    gains : DPGains
+    eta, nu : 3 floats
+        Pose (NED: m, m, rad) and body velocity (m/s, m/s, rad/s).
+    eta_d, eta_d_dot, eta_d_ddot : 3 floats
+        Reference-model outputs (NED), see :mod:`docking.reference`.
+    z : 3 floats
+        Integrator state (NED).
+    feedforward : bool
+        If False, tau_ff is zero.
+
+    Returns
+    -------
+    (tau_pid, tau_ff) : two tuples of 3 floats (N, N, N m), body frame
+    """
+    psi = eta[2]
+    c = math.cos(psi)
+    s = math.sin(psi)
+    en = eta[0] - eta_d[0]
+    ee = eta[1] - eta_d[1]
+    ep = (eta[2] - eta_d[2] + _PI) % _TWO_PI - _PI
+    # body-frame position error (2.14)
+    ex = c * en + s * ee
+    ey = -s * en + c * ee
+    # desired body velocity and velocity error (2.15)
+    vdx = c * eta_d_dot[0] + s * eta_d_dot[1]
+    vdy = -s * eta_d_dot[0] + c * eta_d_dot[1]
+    vdr = eta_d_dot[2]
+    nx = nu[0] - vdx
+    ny = nu[1] - vdy
+    nr = nu[2] - vdr
+    # integral, rotated into the body frame
+    zx = c * z[0] + s * z[1]
+    zy = -s * z[0] + c * z[1]
+    zr = z[2]
+    kp = _mv(gains.Kp, ex, ey, ep)
+    kd = _mv(gains.Kd, nx, ny, nr)
+    ki = _mv(gains.Ki, zx, zy, zr)
+    tau_pid = (-kp[0] - kd[0] - ki[0], -kp[1] - kd[1] - ki[1], -kp[2] - kd[2] - ki[2])
+    if not feedforward:
+        return tau_pid, (0.0, 0.0, 0.0)
+    # nu_d' = R^T eta_d'' - S(r) R^T eta_d'
+    r = nu[2]
+    adx = c * eta_d_ddot[0] + s * eta_d_ddot[1] + r * vdy
+    ady = -s * eta_d_ddot[0] + c * eta_d_ddot[1] - r * vdx
+    adr = eta_d_ddot[2]
+    m = _mv(gains.M, adx, ady, adr)
+    d = _mv(gains.D, vdx, vdy, vdr)
+    return tau_pid, (m[0] + d[0], m[1] + d[1], m[2] + d[2])
+
+
+def dp_control(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):
+    """The DP law tau_DP = tau_PID + tau_ff (2.18), body frame (N, N, N m).
+
+    Also the UNB1 law (4.7), run on the reset reference. See :func:`dp_terms`.
+    """
+    p, f = dp_terms(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward)
+    return (p[0] + f[0], p[1] + f[1], p[2] + f[2])
+
+
+# ---------------------------------------------------------------------------
+# walls and switching guards (section 4.4)
+# ---------------------------------------------------------------------------
+
+def prepare_walls(walls):
+    """Normalise walls to a tuple of ``(N0, E0, cos beta, sin beta, beta)``.
+
+    Accepts ``((N, E), beta)``, ``(N, E, beta)``, objects with ``.point`` and
+    ``.beta``, or already prepared 5-tuples. Do it once, outside the solver's
+    hot path; every function below that takes ``walls`` accepts either form.
+    """
+    out = []
+    try:
+        items = list(walls)
+    except TypeError:
+        raise ConfigError("quay.walls", f"must be a list of walls, got {walls!r}") from None
+    if not items:
+        raise ConfigError("quay.walls", "must contain at least one wall")
+    for k, w in enumerate(items):
+        if hasattr(w, "point") and hasattr(w, "beta"):
+            (n0, e0), beta = w.point, w.beta
+        elif len(w) == 5:
+            n0, e0, _, _, beta = w
+        elif len(w) == 3:
+            n0, e0, beta = w
+        elif len(w) == 2:
+            (n0, e0), beta = w
+        else:
+            raise ConfigError(f"quay.walls[{k}]", f"must be ((N, E), beta), got {w!r}")
+        try:
+            n0, e0, beta = float(n0), float(e0), float(beta)
+        except (TypeError, ValueError):
+            raise ConfigError(f"quay.walls[{k}]", f"must be numbers, got {w!r}") from None
+        if not all(math.isfinite(v) for v in (n0, e0, beta)):
+            raise ConfigError(f"quay.walls[{k}]", f"must be finite, got {w!r}")
+        out.append((n0, e0, math.cos(beta), math.sin(beta), beta))
+    return tuple(out)
+
+
+def _walls(walls):
+    # fast path: already prepared
+    if isinstance(walls, tuple) and walls and isinstance(walls[0], tuple) and len(walls[0]) == 5:
+        return walls
+    return prepare_walls(walls)
+
+
+def wall_distances(eta, walls):
+    """Distance from the vessel position to each wall, ``-p_i`` (m); < 0 means penetration."""
+    n, e = eta[0], eta[1]
+    return tuple(-((n - w[0]) * w[2] + (e - w[1]) * w[3]) for w in _walls(walls))
+
+
+def arrival_guard(eta, walls, berth_switch_distance):
+    """Berthing switch sup 1 -> 2 (4.2, 4.4): within the distance of *every* wall.
+
+    ``h = max_i (dist_i - d_b)``; ``h <= 0`` switches. Table 5.1: d_b = 0.5 m.
+    """
+    n, e = eta[0], eta[1]
+    h = -math.inf
+    for w in _walls(walls):
+        d = -((n - w[0]) * w[2] + (e - w[1]) * w[3]) - berth_switch_distance
+        if d > h:
+            h = d
+    return h
+
+
+def sw1_guard(eta, walls, switch_distance):
+    """SW1 hand-over (UNB2, sup 3 -> 4): *any* wall cleared by ``switch_distance``.
+
+    ``h = min_i (d_sw - dist_i)``; ``h <= 0`` switches. Thesis: 0.5 m.
+    """
+    n, e = eta[0], eta[1]
+    h = math.inf
+    for w in _walls(walls):
+        d = switch_distance + ((n - w[0]) * w[2] + (e - w[1]) * w[3])
+        if d < h:
+            h = d
+    return h
+
+
+def sw2_guard(eta, walls, switch_distance):
+    """SW2 hand-over (UNB2, sup 3 -> 4): *all* walls cleared by ``switch_distance``.
+
+    ``h = max_i (d_sw - dist_i)``; ``h <= 0`` switches.
+    """
+    n, e = eta[0], eta[1]
+    h = -math.inf
+    for w in _walls(walls):
+        d = switch_distance + ((n - w[0]) * w[2] + (e - w[1]) * w[3])
+        if d > h:
+            h = d
+    return h
+
+
+def handover_guard(eta, walls, switch_distance, criterion="SW1"):
+    """:func:`sw1_guard` or :func:`sw2_guard` by name ("SW1" | "SW2")."""
+    check_choice("unberthing.switch", criterion, ("SW1", "SW2"))
+    if criterion == "SW1":
+        return sw1_guard(eta, walls, switch_distance)
+    return sw2_guard(eta, walls, switch_distance)
+
+
+def reset_target(eta, walls, reset_distance, heading=None):
+    """Pose the reference model is reset to at unberthing (thesis section 4.3).
+
+    The thesis switches to a secondary reference model settled at a set-point
+    ``reset_distance`` from the quay in both x and y (Table 5.1: 0.5 m, 0.1 m);
+    here: the position nearest to the current one that lies at distance
+    ``reset_distance`` from every given wall (least-norm correction
+    ``delta = N^T (N N^T)^+ (-d - p)``, N the wall normals, p the
+    penetrations). For the thesis corner this is ``(3 - d, 5 - d)`` whatever
+    the current position; for a single wall the along-wall coordinate is kept.
+    Pass only the walls the vessel lies against. Parallel duplicate walls are
+    handled by the pseudo-inverse.
+
+    Parameters
+    ----------
+    eta : 3 floats
+        Current pose (NED).
+    walls : walls (see module doc)
+    reset_distance : float
+        m, >= 0.
+    heading : float or None
+        Heading of the target; None keeps the current heading ``eta[2]``.
+
+    Returns
+    -------
+    (N, E, psi)
+        Use with :func:`docking.reference.settled_state` for the jump map.
+    """
+    d = check_nonnegative("unberthing.reset_distance", reset_distance, "m")
+    ws = _walls(walls)
+    n, e = float(eta[0]), float(eta[1])
+    # residuals: want n_i . (x - pt_i) = -d, i.e. p_i + n_i.delta = -d
+    rows = [(w[2], w[3]) for w in ws]
+    rhs = [-d - ((n - w[0]) * w[2] + (e - w[1]) * w[3]) for w in ws]
+    Nm = np.array(rows)
+    delta = np.linalg.pinv(Nm) @ np.array(rhs)
+    psi = float(eta[2]) if heading is None else float(heading)
+    return (n + float(delta[0]), e + float(delta[1]), psi)
+
+
+# ---------------------------------------------------------------------------
+# berthing and quayside (4.2)-(4.6)
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class BerthingParams:
+    """Bias of the berthing force (4.3)-(4.4).
+
+    Parameters
+    ----------
+    b_max : float
+        Maximum bias per wall, N, >= 0. Thesis: 10 % of the maximum thrust,
+        0.1 x 10 N = 1 N for Cybership 3 (section 4.2.2).
+    ramp_time : float
+        T of (4.4): the bias grows linearly from 0 to b_max over T seconds,
+        > 0. Not given in the thesis; our proposal 10 s.
+    """
+
+    b_max: float = 1.0
+    ramp_time: float = 10.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "b_max", check_nonnegative("berthing.b_max", self.b_max, "N"))
+        object.__setattr__(self, "ramp_time", check_positive("berthing.ramp_time", self.ramp_time, "s"))
+
+
+def bias_ned(t_since_berthing, walls, params):
+    """The berthing bias in NED, (4.4)-(4.6).
+
+    ``b^N(t) = b_max min(t / T, 1)`` (t < 0 gives 0) along each wall's into-quay
+    normal: ``f^N = b^N(t) sum_i (cos beta_i, sin beta_i)``, no yaw moment.
+    In the body frame this is (4.5)-(4.6): ``b_x = b^N sum cos(beta_i - psi)``,
+    ``b_y = b^N sum sin(beta_i - psi)``.
+    """
+    t = t_since_berthing
+    if t <= 0.0:
+        b = 0.0
+    elif t >= params.ramp_time:
+        b = params.b_max
+    else:
+        b = params.b_max * t / params.ramp_time
+    fn = 0.0
+    fe = 0.0
+    for w in _walls(walls):
+        fn += b * w[2]
+        fe += b * w[3]
+    return (fn, fe, 0.0)
+
+
+def berthing_force_ned(t_since_berthing, tau_frozen_ned, walls, params):
+    """Berthing force tau_b (4.3) in NED: frozen DP output + bias (4.4).
+
+    ``tau_frozen_ned`` is the DP output at the berthing switch, converted with
+    :func:`to_ned` at the heading of that instant (thesis A6/A10: held in NED).
+    """
+    b = bias_ned(t_since_berthing, walls, params)
+    return (tau_frozen_ned[0] + b[0], tau_frozen_ned[1] + b[1], tau_frozen_ned[2])
+
+
+def berthing_force(t_since_berthing, psi, tau_frozen_ned, walls, params, yaw_moment=None):
+    """Commanded berthing/quayside force (4.3)-(4.6), body frame (N, N, N m).
+
+    ``tau = R(psi)^T (tau_frozen^N + b^N(t) sum_i n_i)``. ``t_since_berthing``
+    counts from the berthing switch (sup 1 -> 2; thesis A7).
+
+    Yaw: ``yaw_moment=None`` uses the frozen yaw moment (thesis literal, 4.3);
+    pass a number (e.g. the DP yaw channel) to hold the heading instead — the
+    quay model exerts no yaw moment, so a frozen non-zero moment turns the
+    vessel at the quay.
+    """
+    f = berthing_force_ned(t_since_berthing, tau_frozen_ned, walls, params)
+    body = to_body(f, psi)
+    yaw = f[2] if yaw_moment is None else yaw_moment
+    return (body[0], body[1], yaw)
+
+
+# ---------------------------------------------------------------------------
+# unberthing UNB2 (4.8)-(4.10)
+# ---------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class WindFeedforwardParams:
+    """Wind feed-forward of UNB2 (4.9)-(4.10) and the quality of its wind estimate.
+
+    Parameters
+    ----------
+    enabled : bool
+        Thesis scenarios: with and without.
+    accuracy : float
+        Scale of the estimated wind load relative to the true one, >= 0.
+        1 = the true load, as in the thesis (5.1.4); < 1 under-reads.
+    bias : 3 floats
+        Constant additive error of the estimated load, NED (N, N, N m). A
+        constant bias cancels in the difference (4.10); it matters only if it
+        is applied to one of the two readings (see :func:`wind_load_estimate`).
+    """
+
+    enabled: bool = False
+    accuracy: float = 1.0
+    bias: tuple = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        if not isinstance(self.enabled, bool):
+            raise ConfigError("unberthing.wind_feedforward", f"must be true or false, got {self.enabled!r}")
+        object.__setattr__(
+            self, "accuracy", check_nonnegative("unberthing.feedforward_accuracy", self.accuracy)
+        )
+        b = _broadcast3("unberthing.feedforward_bias", self.bias, _finite, "N")
+        object.__setattr__(self, "bias", b)
+
+
+def _finite(field, value, unit=""):
+    from docking.errors import _as_float
+
+    return _as_float(field, value)
+
+
+def wind_load_estimate(true_load_body, psi, params):
+    """Estimated wind load in NED from the true body-frame load (the 'sensor').
+
+    ``w_hat^N = accuracy * R(psi) tau_w + bias``.
+    """
+    f = to_ned(true_load_body, psi)
+    a = params.accuracy
+    b = params.bias
+    return (a * f[0] + b[0], a * f[1] + b[1], a * f[2] + b[2])
+
+
+def wind_feedforward_ned(w_unb_ned, w_berth_ned):
+    """Wind feed-forward term of UNB2 in NED: ``-(tau_w,unb - tau_w,b)`` (4.9)-(4.10).
+
+    Sign (thesis A11): tau_w is the wind load *on the vessel*; the change since
+    berthing is *cancelled*, so wind grown towards the quay adds force away from
+    it ("greater with wind from sea", section 4.5). The printed (4.9) has
+    ``+ tau~_w``, which would do the opposite.
+    """
+    return (
+        -(w_unb_ned[0] - w_berth_ned[0]),
+        -(w_unb_ned[1] - w_berth_ned[1]),
+        -(w_unb_ned[2] - w_berth_ned[2]),
+    )
+
+
+def unberthing_force(psi, tau_b_ned, feedforward_ned=(0.0, 0.0, 0.0), yaw_moment=None):
+    """UNB2 unberthing force (4.8)-(4.9), body frame (N, N, N m).
+
+    ``tau = R(psi)^T (-tau_b^N + ff^N)`` with ``tau_b^N`` the berthing force
+    (4.3) in NED at departure (:func:`berthing_force_ned` at the departure time:
+    frozen DP output + full bias) and ``ff^N`` from
+    :func:`wind_feedforward_ned` (zero without feed-forward). Held
+    perpendicular to the quay in NED while the vessel turns (thesis Fig. 5.14).
+
+    Yaw: ``yaw_moment=None`` gives the literal reversed frozen yaw moment
+    ``-tau_b[2] + ff[2]``; pass the DP yaw channel to keep heading control
+    during UNB2 (the thesis's vessel turns during UNB2), ``ff[2]`` is added.
+    """
+    fn = -tau_b_ned[0] + feedforward_ned[0]
+    fe = -tau_b_ned[1] + feedforward_ned[1]
+    c = math.cos(psi)
+    s = math.sin(psi)
+    yaw = (-tau_b_ned[2] if yaw_moment is None else yaw_moment) + feedforward_ned[2]
+    return (c * fn + s * fe, -s * fn + c * fe, yaw)
