@@ -1,0 +1,748 @@
+"""Quay walls and three contact models, written for an event-driven hybrid solver.
+
+Geometry
+--------
+A :class:`Wall` is an infinite straight line through ``point = (N, E)`` [m]
+with unit normal ``n = (cos beta, sin beta)`` in NED pointing *into the quay*
+(thesis's quay-force angle beta, section 2.1.4). The thesis's corner at (3, 5)
+with beta = [0, pi/2] is ``Wall((3, 5), 0)`` (line N = 3, quay to the north)
+and ``Wall((3, 5), pi/2)`` (line E = 5, quay to the east); the vessel berths
+at N < 3, E < 5.
+
+For a contact point at body offset ``(x_o, y_o)`` from the reference point
+(default 0: the thesis treats the vessel as a point, 5.1.4)::
+
+    penetration   p = ((N, E) + R(psi)(x_o, y_o) - point) . n      (> 0: past the wall)
+    distance      d = -p
+    body normal   n_b = R(psi)^T n = (c, s) = (cos(beta - psi), sin(beta - psi))
+    generalised   G = (c, s, x_o s - y_o c)       normal speed  w = G . nu = dp/dt
+    tangent       T = (-s, c, x_o c + y_o s)      tangential speed v_t = T . nu
+
+A normal contact force of magnitude lam >= 0 (pushing the vessel out of the
+quay) is the body-frame load ``-lam G``; friction adds ``-mu lam sigma(v_t) T``.
+
+Contact models
+--------------
+``step`` -- the thesis's (2.8)-(2.10)
+    ``-F_q G`` whenever past the wall, F_q = 10 x the largest thrust force. A
+    discontinuous flow map, made integrable by a per-wall mode (0 outside,
+    1 inside) that a jump flips at p = 0, so each flow is smooth. The Filippov
+    sliding motion on p = 0 is mode 2: entered when the vessel reaches p = 0
+    (from either side) with |w| <= ``slide_speed``, and the equivalent force
+    lam_eq (the lam that keeps dw/dt = 0) lies in [0, F_q] (or when the next
+    bounce would be shorter than ``slide_length``, see :class:`Quay`); the normal velocity
+    is then projected to 0 (a plastic impulse, its tiny energy is booked as
+    dissipated). Mode 2 applies lam_eq and is left when lam_eq < 0 (to mode 0)
+    or lam_eq > F_q (to mode 1, the quay gives way as in the thesis). Without
+    this the bounce speeds of a vessel pushed at the wall decay only like 1/k
+    and the simulation would chatter.
+    Penetration after an impact at speed w is bounded by the kinematics
+    ``w^2 / (2 a)``, ``a = (F_q - F_push) / m_eff``, ``m_eff = 1/(G . M^-1 G)``
+    (:meth:`Quay.step_penetration_bound`); damping only makes it smaller.
+``rigid``
+    Impact is a jump of the velocity by an impulse along G through the contact
+    point, ``nu+ = nu - (1 + e) w / (G . M^-1 G) M^-1 G`` so that
+    ``w+ = -e w`` (coefficient of restitution e). If ``e w < rest_speed`` the
+    impact is plastic (``w+ = 0``) and, if the net force pushes into the wall
+    (lam >= 0 from dw/dt = 0), the wall goes to resting contact (mode 1) -- so
+    the geometric bounce sequence ends after finitely many jumps instead of
+    being Zeno. Mode 1 is left when lam crosses 0. Coulomb friction with
+    coefficient ``friction`` acts along the wall in resting contact, with a
+    smooth sign ``v_t / sqrt(v_t^2 + v_eps^2)`` (no stick mode).
+``fender``
+    A one-sided massless spring-damper at the wall line: force
+    ``F = F_s(delta) + c w`` with deflection delta = p, ``F_s = k delta`` (or a
+    rated reaction-deflection ``curve``). Contact begins when p reaches the
+    fender face y and ends when F falls to 0 (a fender cannot pull); after
+    separation the face relaxes by ``c y' = -F_s(y)``. Absorbed energy is
+    integrated: damper power ``c w^2`` in contact plus ``F_s(y)^2 / c`` while
+    the face relaxes.
+
+Contact state layout
+--------------------
+``Z_PER_WALL = 4`` floats per wall, wall i at ``z[4 i : 4 i + 4]``:
+
+====  ==================  =========================================================
+slot  name                meaning
+====  ==================  =========================================================
+0     ``mode``            discrete; step: 0 outside, 1 inside, 2 sliding;
+                          rigid: 0 free, 1 resting; fender: 0 free, 1 compressed
+1     ``impact_speed``    discrete; normal speed w [m/s] at the latest arrival at
+                          the wall (set by the jump)
+2     ``energy``          continuous; energy dissipated by the contact [J]
+                          (rigid: impact losses + friction work; fender: damper;
+                          step: velocity projections into sliding)
+3     ``face``            continuous; fender face deflection y [m] (0 otherwise)
+====  ==================  =========================================================
+
+The closed loop evaluates, with ``tau_ext`` the body-frame load of everything
+but the quay (thrust + wind + ...; the quay adds the vessel's own damping and
+Coriolis terms itself, from the ``vessel`` it was built with)::
+
+    nu_dot, tau_contact, z_dot = quay.flow(eta, nu, z, tau_ext)
+    h = quay.jump_guard(eta, nu, z, tau_ext)       # D = {h >= 0}; continuous along flows
+    nu_plus, z_plus = quay.jump(eta, nu, z, tau_ext)
+
+``eta`` is not changed by any jump. All guards are dimensionless (positions /
+L_pp, forces / (m g)), so the scheme is Froude-invariant.
+"""
+
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import math
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .errors import ConfigError, check_choice, check_nonnegative, check_positive, check_range
+from .thrusters import ThrusterParams
+from .vessel import G as GRAVITY
+from .vessel import VesselDynamics, VesselParams
+
+__all__ = ["Wall", "Quay", "ContactOutput", "MODELS", "Z_PER_WALL", "thesis_corner", "open_loop_system",
+           "FENDER_DESIGN"]
+
+MODELS = ("step", "rigid", "fender")
+Z_PER_WALL = 4
+
+#: Full-scale design point behind the default fender (assumed, because no fender data for the thesis's
+#: quay exist): a PSV of L_pp 59.13 m berthing at 0.3 m/s (upper end of side-berthing practice,
+#: REFERENCES.md "Berthing practice") is stopped within a rated deflection of 0.5 m (typical of a
+#: ~1 m cylindrical rubber fender at 50 % deflection), damping ratio 0.2. Both lengths and the speed are
+#: Froude-scaled to the vessel by L_pp / 59.13.
+FENDER_DESIGN = {"L_pp": 59.13, "speed": 0.3, "deflection": 0.5, "damping_ratio": 0.2}
+
+
+def _finite(field, value):
+    if isinstance(value, bool):
+        raise ConfigError(field, f"must be a number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(field, f"must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ConfigError(field, f"must be finite, got {value!r}")
+    return v
+
+
+@dataclasses.dataclass(frozen=True)
+class Wall:
+    """One quay wall.
+
+    Parameters
+    ----------
+    point : (float, float)
+        A point (N, E) [m] on the wall line.
+    beta : float
+        Direction into the quay [rad, NED]; the quay force pushes along -(cos beta, sin beta).
+    offset : (float, float)
+        Body-frame (x forward, y starboard) [m] of the hull point that touches the wall
+        (default (0, 0): the reference point, as in the thesis).
+    """
+
+    point: Tuple[float, float]
+    beta: float
+    offset: Tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self):
+        self._validate("quay.wall")
+
+    def _validate(self, name):
+        try:
+            pt = tuple(self.point)
+        except TypeError:
+            raise ConfigError(f"{name}.point", f"must be (N, E) in m, got {self.point!r}") from None
+        if len(pt) != 2:
+            raise ConfigError(f"{name}.point", f"must be (N, E) in m, got {self.point!r}")
+        object.__setattr__(self, "point", tuple(_finite(f"{name}.point", x) for x in pt))
+        object.__setattr__(self, "beta", _finite(f"{name}.beta", self.beta))
+        try:
+            off = tuple(self.offset)
+        except TypeError:
+            raise ConfigError(f"{name}.offset", f"must be (x, y) in m, got {self.offset!r}") from None
+        if len(off) != 2:
+            raise ConfigError(f"{name}.offset", f"must be (x, y) in m, got {self.offset!r}")
+        object.__setattr__(self, "offset", tuple(_finite(f"{name}.offset", x) for x in off))
+
+    def penetration(self, eta):
+        """p [m] (> 0 past the wall) of the contact point at pose ``eta``."""
+        N, E, psi = eta
+        cb, sb = math.cos(self.beta), math.sin(self.beta)
+        c, s = cb * math.cos(psi) + sb * math.sin(psi), sb * math.cos(psi) - cb * math.sin(psi)
+        return (N - self.point[0]) * cb + (E - self.point[1]) * sb + self.offset[0] * c + self.offset[1] * s
+
+    def distance(self, eta):
+        """Distance to the wall, -p [m]."""
+        return -self.penetration(eta)
+
+
+def thesis_corner(point=(3.0, 5.0), beta=(0.0, math.pi / 2)):
+    """The thesis's quay (5.2): walls N = 3 (beta 0) and E = 5 (beta pi/2)."""
+    return tuple(Wall(point, b) for b in beta)
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactOutput:
+    """What a port engineer reads off one wall at one instant (SI units)."""
+
+    in_contact: bool
+    mode: int
+    penetration: float   # p [m], > 0 past the wall (fender: deflection)
+    distance: float      # -p [m]
+    normal_speed: float  # w [m/s], > 0 towards the quay
+    force: float         # normal contact force magnitude [N], >= 0 pushing out
+    impact_speed: float  # w at the latest arrival [m/s]
+    energy: float        # dissipated [J]
+    stored: float        # fender spring energy [J] (0 for step and rigid)
+
+
+class Quay:
+    """Walls plus a contact model; pure functions of (eta, nu, z, tau_ext).
+
+    Parameters
+    ----------
+    walls : sequence of Wall
+    model : {"step", "rigid", "fender"}
+    vessel : VesselParams
+        The vessel whose mass matrix, damping and Coriolis terms the contact
+        constraints and impulses use.
+    thrusters : ThrusterParams, optional
+        Needed by ``step`` unless ``step_force`` is given.
+    step_force : float, optional
+        F_q [N]; default 10 x max(tau_max[0], tau_max[1]) (thesis 2.1.4).
+    slide_speed : float, optional
+        ``step``: largest |w| [m/s] at which an arrival at p = 0 becomes Filippov
+        sliding; default 1e-3 sqrt(g L_pp) (4.4 mm/s for cs3; assumed, because it
+        is well below model-scale berthing speeds, 18-55 mm/s, and ends the 1/k
+        bounce sequence within tens of bounces; Froude-invariant).
+    slide_length : float, optional
+        ``step``: an arrival at p = 0 also becomes sliding when the next bounce
+        would stay within this distance of the wall [m]: ``w^2 m_eff / (2 a) <=
+        slide_length`` with ``a = min(lam_eq, F_q - lam_eq) / m_eff``. Default
+        2.5e-3 L_pp (4.9 mm for cs3; assumed, because the exact Filippov bounce
+        speeds of a pushed vessel decay only like 1/k -- hundreds of bounces to
+        reach slide_speed -- and a bounce of a few mm is below what the thesis's
+        point-vessel quay model resolves). Smaller values reproduce more of the
+        thesis's chatter at the price of more jumps (about 1/sqrt(slide_length)).
+    restitution : float
+        ``rigid``: coefficient of restitution e in [0, 1]; default 0.5 (assumed,
+        because no impact data exist for the thesis's quay).
+    rest_speed : float, optional
+        ``rigid``: rebound speeds below this [m/s] end in resting contact;
+        default 1e-3 sqrt(g L_pp) (assumed, as slide_speed).
+    friction : float
+        ``rigid``: Coulomb coefficient mu >= 0 along the wall (default 0, as
+        the thesis, 5.1.4).
+    friction_speed : float, optional
+        Regularisation speed of the friction sign [m/s]; default 1e-4 sqrt(g L_pp).
+    stiffness : float, optional
+        ``fender``: k [N/m]; default from :data:`FENDER_DESIGN`:
+        k = M22 v_d^2 / delta_r^2 (1766 N/m for cs3).
+    damping : float, optional
+        ``fender``: c [N s/m] >= 0; default 2 zeta sqrt(k M22) (215 N s/m for cs3).
+    curve : (sequence, sequence), optional
+        ``fender``: rated reaction-deflection curve (deflections [m] increasing
+        from 0, reactions [N] increasing from 0), linearly interpolated and
+        extrapolated with the last slope; replaces ``stiffness``.
+    """
+
+    def __init__(self, walls, model="step", vessel=None, thrusters=None, *, step_force=None,
+                 slide_speed=None, slide_length=None, restitution=0.5, rest_speed=None, friction=0.0, friction_speed=None,
+                 stiffness=None, damping=None, curve=None):
+        if isinstance(walls, Wall):
+            walls = (walls,)
+        try:
+            walls = tuple(walls)
+        except TypeError:
+            raise ConfigError("quay.walls", f"must be a sequence of Wall, got {walls!r}") from None
+        if not walls:
+            raise ConfigError("quay.walls", "must contain at least one wall")
+        for i, w in enumerate(walls):
+            if not isinstance(w, Wall):
+                raise ConfigError(f"quay.walls[{i}]", f"must be a Wall, got {w!r}")
+        self.walls = walls
+        self.model = check_choice("quay.model", model, MODELS)
+        if not isinstance(vessel, VesselParams):
+            raise ConfigError("quay.vessel", f"must be a VesselParams, got {vessel!r}")
+        self.vessel = vessel
+        self.vd = VesselDynamics(vessel)
+        self.n_walls = len(walls)
+        self.n_z = Z_PER_WALL * self.n_walls
+        L, m = vessel.L_pp, vessel.mass
+        vref = math.sqrt(GRAVITY * L)
+        self.L_ref = L
+        self.F_ref = m * GRAVITY
+        self.M_sym = 0.5 * (vessel.M + vessel.M.T)
+        Mi = np.linalg.inv(vessel.M)
+        self._Mi = tuple(tuple(float(a) for a in row) for row in Mi)
+
+        # model parameters (all stored, unused ones at neutral values)
+        self.step_force = 0.0
+        self.slide_speed = 0.0
+        self.slide_length = 0.0
+        self.restitution = 0.0
+        self.rest_speed = 0.0
+        self.friction = 0.0
+        self.friction_speed = 1.0
+        self.stiffness = 0.0
+        self.damping = 0.0
+        self.curve = None
+        if model == "step":
+            if step_force is None:
+                if not isinstance(thrusters, ThrusterParams):
+                    raise ConfigError("quay.step_force", "give step_force [N] or thrusters (F_q = 10 x max thrust)")
+                step_force = 10.0 * max(thrusters.tau_max[0], thrusters.tau_max[1])
+            self.step_force = check_positive("quay.step_force", step_force, "N")
+            self.slide_speed = check_nonnegative("quay.slide_speed",
+                                                 1e-3 * vref if slide_speed is None else slide_speed, "m/s")
+            self.slide_length = check_nonnegative("quay.slide_length",
+                                                  2.5e-3 * L if slide_length is None else slide_length, "m")
+        elif model == "rigid":
+            self.restitution = check_range("quay.restitution", restitution, 0.0, 1.0)
+            self.rest_speed = check_nonnegative("quay.rest_speed", 1e-3 * vref if rest_speed is None else rest_speed,
+                                                "m/s")
+            self.friction = check_nonnegative("quay.friction", friction)
+            self.friction_speed = check_positive("quay.friction_speed",
+                                                 1e-4 * vref if friction_speed is None else friction_speed, "m/s")
+        else:
+            s = L / FENDER_DESIGN["L_pp"]
+            vdes = FENDER_DESIGN["speed"] * math.sqrt(s)
+            ddes = FENDER_DESIGN["deflection"] * s
+            m22 = float(vessel.M[1, 1])
+            if curve is not None:
+                self.curve = self._check_curve(curve)
+                k_lin = self.curve[1][1] / self.curve[0][1]
+            else:
+                self.stiffness = check_positive("quay.stiffness",
+                                                m22 * vdes ** 2 / ddes ** 2 if stiffness is None else stiffness, "N/m")
+                k_lin = self.stiffness
+            if damping is None:
+                damping = 2.0 * FENDER_DESIGN["damping_ratio"] * math.sqrt(k_lin * m22)
+            self.damping = check_nonnegative("quay.damping", damping, "N s/m")
+        self._constrained_mode = {"step": 2.0, "rigid": 1.0, "fender": -1.0}[model]
+
+        # precomputed per-wall geometry
+        self._geo = tuple((math.cos(w.beta), math.sin(w.beta), w.point[0] * math.cos(w.beta)
+                           + w.point[1] * math.sin(w.beta), w.offset[0], w.offset[1]) for w in walls)
+
+    # -- construction helpers --------------------------------------------------------
+    @staticmethod
+    def _check_curve(curve):
+        try:
+            d, f = (tuple(_finite("quay.curve", x) for x in part) for part in curve)
+        except (TypeError, ValueError):
+            raise ConfigError("quay.curve", "must be (deflections [m], reactions [N])") from None
+        if len(d) != len(f) or len(d) < 2:
+            raise ConfigError("quay.curve", "must have equally many (>= 2) deflections and reactions")
+        if d[0] != 0 or f[0] != 0:
+            raise ConfigError("quay.curve", "must start at (0 m, 0 N)")
+        if any(b <= a for a, b in zip(d, d[1:])) or any(b <= a for a, b in zip(f, f[1:])):
+            raise ConfigError("quay.curve", "deflections and reactions must both increase")
+        return d, f
+
+    def initial_state(self, eta=None):
+        """Contact state z0 (all walls free); raises ValueError if ``eta`` starts past a wall."""
+        if eta is not None:
+            for i, w in enumerate(self.walls):
+                if w.penetration(eta) > 0:
+                    raise ValueError(f"initial pose {tuple(eta)} is {w.penetration(eta):.3g} m past wall {i}")
+        return (0.0,) * self.n_z
+
+    @property
+    def state_names(self):
+        """Names of the z slots, ``wall0.mode, wall0.impact_speed, ...``."""
+        return tuple(f"wall{i}.{s}" for i in range(self.n_walls)
+                     for s in ("mode", "impact_speed", "energy", "face"))
+
+    # -- fender spring -----------------------------------------------------------------
+    def _spring(self, d):
+        if self.curve is None:
+            return self.stiffness * d
+        xs, fs = self.curve
+        if d <= 0.0:
+            return fs[1] / xs[1] * d
+        k = bisect.bisect_right(xs, d) - 1
+        if k >= len(xs) - 1:
+            k = len(xs) - 2
+        return fs[k] + (fs[k + 1] - fs[k]) * (d - xs[k]) / (xs[k + 1] - xs[k])
+
+    def _spring_energy(self, d):
+        if d <= 0.0:
+            return 0.0
+        if self.curve is None:
+            return 0.5 * self.stiffness * d * d
+        xs, fs = self.curve
+        e, x0 = 0.0, 0.0
+        for k in range(1, len(xs)):
+            x1 = min(xs[k], d) if k < len(xs) - 1 else d
+            if x1 > x0:
+                e += 0.5 * (self._spring(x0) + self._spring(x1)) * (x1 - x0)
+            x0 = x1
+            if x0 >= d:
+                break
+        return e
+
+    # -- core evaluation -------------------------------------------------------------
+    def _geometry(self, N, E, cp, sp, u, v, r, i):
+        cb, sb, pc, xo, yo = self._geo[i]
+        c = cb * cp + sb * sp
+        s = sb * cp - cb * sp
+        g3 = xo * s - yo * c
+        p = N * cb + E * sb - pc + xo * c + yo * s
+        w = c * u + s * v + g3 * r
+        return c, s, g3, p, w
+
+    def _evaluate(self, eta, nu, z, tau_ext):
+        """Contact load and per-wall multipliers for the current modes.
+
+        Returns (cx, cy, cn, fx, fy, fn, lam, zdot) with (fx, fy, fn) the
+        non-contact net load (tau_ext - (C + D) nu), lam a list (None where
+        the wall is not in a constrained mode, else the normal force [N]).
+        """
+        N, E, psi = eta[0], eta[1], eta[2]
+        u, v, r = nu[0], nu[1], nu[2]
+        cp, sp = math.cos(psi), math.sin(psi)
+        hx, hy, hn = self.vd.hydro(u, v, r)
+        fx, fy, fn = tau_ext[0] - hx, tau_ext[1] - hy, tau_ext[2] - hn
+        cx = cy = cn = 0.0
+        nw = self.n_walls
+        lam = [None] * nw
+        zdot = [0.0] * self.n_z
+        cons = None
+        model = self.model
+        for i in range(nw):
+            mode = z[4 * i]
+            if model == "fender":
+                if mode > 0.5:
+                    c, s, g3, p, w = self._geometry(N, E, cp, sp, u, v, r, i)
+                    F = self._spring(p) + self.damping * w
+                    cx -= F * c
+                    cy -= F * s
+                    cn -= F * g3
+                    lam[i] = F
+                    zdot[4 * i + 2] = self.damping * w * w
+                    zdot[4 * i + 3] = w
+                else:
+                    y = z[4 * i + 3]
+                    if y > 0.0 and self.damping > 0.0:
+                        Fy = self._spring(y)
+                        zdot[4 * i + 3] = -Fy / self.damping
+                        zdot[4 * i + 2] = Fy * Fy / self.damping
+                continue
+            if mode < 0.5:
+                continue
+            if model == "step" and mode < 1.5:
+                c, s, g3, p, w = self._geometry(N, E, cp, sp, u, v, r, i)
+                F = self.step_force
+                cx -= F * c
+                cy -= F * s
+                cn -= F * g3
+                lam[i] = F
+                continue
+            if cons is None:
+                cons = []
+            cons.append(i)
+        if cons:
+            # constraint multipliers: d/dt w_i = 0 for i in cons
+            ax, ay, an = fx + cx, fy + cy, fn + cn
+            Mi = self._Mi
+            a0 = Mi[0][0] * ax + Mi[0][1] * ay + Mi[0][2] * an
+            a1 = Mi[1][0] * ax + Mi[1][1] * ay + Mi[1][2] * an
+            a2 = Mi[2][0] * ax + Mi[2][1] * ay + Mi[2][2] * an
+            mu = self.friction
+            rows = []
+            for i in cons:
+                c, s, g3, p, w = self._geometry(N, E, cp, sp, u, v, r, i)
+                xo, yo = self._geo[i][3], self._geo[i][4]
+                gdot_nu = r * (s * u - c * v) - r * r * (xo * c + yo * s)
+                b = gdot_nu + c * a0 + s * a1 + g3 * a2
+                # direction of the constraint load (normal + friction)
+                if mu > 0.0:
+                    t3 = xo * c + yo * s
+                    vt = -s * u + c * v + t3 * r
+                    sig = vt / math.sqrt(vt * vt + self.friction_speed ** 2)
+                    dx, dy, dn = c - mu * sig * s, s + mu * sig * c, g3 + mu * sig * t3
+                else:
+                    vt = sig = 0.0
+                    dx, dy, dn = c, s, g3
+                m0 = Mi[0][0] * dx + Mi[0][1] * dy + Mi[0][2] * dn
+                m1 = Mi[1][0] * dx + Mi[1][1] * dy + Mi[1][2] * dn
+                m2 = Mi[2][0] * dx + Mi[2][1] * dy + Mi[2][2] * dn
+                rows.append((i, c, s, g3, b, dx, dy, dn, m0, m1, m2, vt, sig))
+            k = len(rows)
+            if k == 1:
+                i, c, s, g3, b, dx, dy, dn, m0, m1, m2, vt, sig = rows[0]
+                lams = (b / (c * m0 + s * m1 + g3 * m2),)
+            elif k == 2:
+                r0, r1 = rows
+                A00 = r0[1] * r0[8] + r0[2] * r0[9] + r0[3] * r0[10]
+                A01 = r0[1] * r1[8] + r0[2] * r1[9] + r0[3] * r1[10]
+                A10 = r1[1] * r0[8] + r1[2] * r0[9] + r1[3] * r0[10]
+                A11 = r1[1] * r1[8] + r1[2] * r1[9] + r1[3] * r1[10]
+                det = A00 * A11 - A01 * A10
+                lams = ((r0[4] * A11 - A01 * r1[4]) / det, (A00 * r1[4] - A10 * r0[4]) / det)
+            else:
+                A = np.array([[ra[1] * rb[8] + ra[2] * rb[9] + ra[3] * rb[10] for rb in rows] for ra in rows])
+                lams = tuple(np.linalg.lstsq(A, np.array([ra[4] for ra in rows]), rcond=None)[0].tolist())
+            for row, L in zip(rows, lams):
+                i, dx, dy, dn, vt, sig = row[0], row[5], row[6], row[7], row[11], row[12]
+                cx -= L * dx
+                cy -= L * dy
+                cn -= L * dn
+                lam[i] = L
+                if mu > 0.0:
+                    zdot[4 * i + 2] = mu * abs(L) * sig * vt
+        return cx, cy, cn, fx, fy, fn, lam, zdot
+
+    # -- public flow ---------------------------------------------------------------------
+    def flow(self, eta, nu, z, tau_ext):
+        """Vessel acceleration, contact load and contact-state rates.
+
+        Parameters
+        ----------
+        eta, nu : sequences of 3 floats
+            Pose (N [m], E [m], psi [rad]) and body velocity (u, v [m/s], r [rad/s]).
+        z : sequence of floats, length ``n_z``
+            Contact state (module docstring).
+        tau_ext : sequence of 3 floats
+            Body-frame load of everything but the quay (X, Y [N], N [N m]).
+
+        Returns
+        -------
+        nu_dot : tuple (3,)   [m/s^2, m/s^2, rad/s^2]
+        tau_contact : tuple (3,)   [N, N, N m]
+        z_dot : list (n_z,)
+        """
+        cx, cy, cn, fx, fy, fn, lam, zdot = self._evaluate(eta, nu, z, tau_ext)
+        nu_dot = self.vd.minv(fx + cx, fy + cy, fn + cn)
+        return nu_dot, (cx, cy, cn), zdot
+
+    def contact_force(self, eta, nu, z, tau_ext):
+        """Body-frame contact load (X [N], Y [N], N [N m])."""
+        return self._evaluate(eta, nu, z, tau_ext)[:3]
+
+    # -- transitions ----------------------------------------------------------------------
+    def _transitions(self, eta, nu, z, lam):
+        """List of (value, wall, kind) for every transition enabled by the current modes."""
+        N, E, psi = eta[0], eta[1], eta[2]
+        u, v, r = nu[0], nu[1], nu[2]
+        cp, sp = math.cos(psi), math.sin(psi)
+        Lr, Fr = self.L_ref, self.F_ref
+        out = []
+        model = self.model
+        for i in range(self.n_walls):
+            mode = z[4 * i]
+            c, s, g3, p, w = self._geometry(N, E, cp, sp, u, v, r, i)
+            if model == "fender":
+                if mode < 0.5:
+                    out.append(((p - z[4 * i + 3]) / Lr, i, "contact"))
+                else:
+                    out.append((-lam[i] / Fr, i, "separate"))
+            elif mode < 0.5:
+                out.append((p / Lr, i, "arrive"))
+            elif model == "rigid" or mode > 1.5:
+                out.append((-lam[i] / Fr, i, "release"))
+                if model == "step":
+                    out.append(((lam[i] - self.step_force) / Fr, i, "give_way"))
+            else:
+                out.append((-p / Lr, i, "exit"))
+        return out
+
+    def guards(self, eta, nu, z, tau_ext):
+        """Every enabled transition as ``(value, wall, kind)``; it is due when value >= 0.
+
+        Values are dimensionless (p / L_pp, lam / (m g)) and continuous along flows.
+        """
+        lam = self._evaluate(eta, nu, z, tau_ext)[6]
+        return self._transitions(eta, nu, z, lam)
+
+    def jump_guard(self, eta, nu, z, tau_ext):
+        """max of :meth:`guards` values: the jump set is ``{jump_guard >= 0}``."""
+        lam = self._evaluate(eta, nu, z, tau_ext)[6]
+        return max(t[0] for t in self._transitions(eta, nu, z, lam))
+
+    def _impulse(self, eta, nu, walls, targets):
+        """Frictionless impulses along G_k (k in walls) giving normal speeds ``targets``; returns (nu+, Lambda)."""
+        psi = eta[2]
+        Gs = []
+        for i in walls:
+            c, s, g3, p, w = self._geometry(eta[0], eta[1], math.cos(psi), math.sin(psi), nu[0], nu[1], nu[2], i)
+            Gs.append((c, s, g3))
+        Gm = np.array(Gs)
+        Mi = np.array(self._Mi)
+        nu = np.asarray(nu, float)
+        A = Gm @ Mi @ Gm.T
+        Lam = np.linalg.solve(A, Gm @ nu - np.asarray(targets, float))
+        return nu - Mi @ Gm.T @ Lam, Lam
+
+    def _kinetic(self, nu):
+        nu = np.asarray(nu, float)
+        return 0.5 * float(nu @ self.M_sym @ nu)
+
+    def _project_into(self, eta, nu, z, tau_ext, i, cmode):
+        """Plastic impulse making w_i = 0 (keeping other constrained walls at w = 0); returns
+        (nu+, z+, lam_i) with wall i in mode ``cmode`` and lam_i its multiplier there."""
+        held = [k for k in range(self.n_walls) if k != i and abs(z[4 * k] - self._constrained_mode) < 0.5]
+        ws = [i] + held
+        nu_p, Lam = self._impulse(eta, nu, ws, [0.0] * len(ws))
+        z2 = list(z)
+        # a held wall whose impulse would have to pull releases; re-solve without it
+        if len(held) and np.any(Lam[1:] < 0):
+            keep = [i] + [k for k, L in zip(held, Lam[1:]) if L >= 0]
+            for k, L in zip(held, Lam[1:]):
+                if L < 0:
+                    z2[4 * k] = 0.0
+            nu_p, Lam = self._impulse(eta, nu, keep, [0.0] * len(keep))
+        z2[4 * i] = cmode
+        lam = self._evaluate(eta, tuple(nu_p.tolist()), z2, tau_ext)[6]
+        return nu_p, z2, lam[i]
+
+    def _apply(self, kind, i, eta, nu, z, tau_ext):
+        model = self.model
+        z = list(z)
+        nu = tuple(float(a) for a in nu)
+        c, s, g3, p, w = self._geometry(eta[0], eta[1], math.cos(eta[2]), math.sin(eta[2]), *nu, i)
+        b = 4 * i
+        if model == "fender":
+            if kind == "contact":
+                z[b] = 1.0
+                z[b + 1] = w
+                z[b + 3] = p
+            else:
+                z[b] = 0.0
+                z[b + 3] = max(p, 0.0)
+            return nu, z
+        if kind in ("release",):
+            z[b] = 0.0
+            return nu, z
+        if kind == "give_way":
+            z[b] = 1.0
+            return nu, z
+        if model == "step":
+            if kind == "arrive":
+                z[b + 1] = w
+            nu_p, z2, lam_i = self._project_into(eta, nu, z, tau_ext, i, 2.0)
+            if 0.0 <= lam_i <= self.step_force:
+                # amplitude of the next bounce: w^2 m_eff / (2 a), a the smaller of the normal decelerations
+                # outside (lam_i / m_eff) and inside ((F_q - lam_i) / m_eff)
+                a_min = min(lam_i, self.step_force - lam_i)
+                amp = math.inf if a_min <= 0.0 else w * w * self.effective_mass(eta[2], i) / (2.0 * a_min)
+                if abs(w) <= self.slide_speed or amp <= self.slide_length:
+                    z2[b + 2] += self._kinetic(nu) - self._kinetic(nu_p)
+                    return tuple(nu_p.tolist()), z2
+            z[b] = 1.0 if kind == "arrive" else 0.0
+            return nu, z
+        # rigid impact
+        z[b + 1] = w
+        e = self.restitution
+        if w > 0.0 and e * w >= self.rest_speed and e > 0.0:
+            held = [k for k in range(self.n_walls) if k != i and z[4 * k] > 0.5]
+            ws = [i] + held
+            nu_p, Lam = self._impulse(eta, nu, ws, [-e * w] + [0.0] * len(held))
+            if len(held) and np.any(Lam[1:] < 0):
+                keep = [i] + [k for k, L in zip(held, Lam[1:]) if L >= 0]
+                for k, L in zip(held, Lam[1:]):
+                    if L < 0:
+                        z[4 * k] = 0.0
+                nu_p, Lam = self._impulse(eta, nu, keep, [-e * w] + [0.0] * (len(keep) - 1))
+            z[b + 2] += self._kinetic(nu) - self._kinetic(nu_p)
+            return tuple(nu_p.tolist()), z
+        nu_p, z2, lam_i = self._project_into(eta, nu, z, tau_ext, i, 1.0)
+        z2[b + 2] += self._kinetic(nu) - self._kinetic(nu_p)
+        if lam_i < 0.0:
+            z2[b] = 0.0  # plastic impact, but the net force already pulls it away
+        return tuple(nu_p.tolist()), z2
+
+    def jump(self, eta, nu, z, tau_ext, tol=1e-12):
+        """Apply the due transition(s): the one with the largest guard value, then any other wall's
+        transition whose guard is >= -tol.
+
+        Returns
+        -------
+        nu_plus : tuple (3,)
+        z_plus : list (n_z,)
+        """
+        nu = tuple(float(a) for a in nu)
+        z = list(z)
+        lam = self._evaluate(eta, nu, z, tau_ext)[6]
+        trans = sorted(self._transitions(eta, nu, z, lam), key=lambda t: -t[0])
+        done = set()
+        first = True
+        for value, i, kind in trans:
+            if i in done or (not first and value < -tol):
+                continue
+            nu, z = self._apply(kind, i, eta, nu, z, tau_ext)
+            done.add(i)
+            first = False
+        return nu, z
+
+    # -- reporting ---------------------------------------------------------------------
+    def outputs(self, eta, nu, z, tau_ext):
+        """Per-wall :class:`ContactOutput` at one instant."""
+        lam = self._evaluate(eta, nu, z, tau_ext)[6]
+        cp, sp = math.cos(eta[2]), math.sin(eta[2])
+        out = []
+        for i in range(self.n_walls):
+            c, s, g3, p, w = self._geometry(eta[0], eta[1], cp, sp, nu[0], nu[1], nu[2], i)
+            mode = int(round(z[4 * i]))
+            F = lam[i] if lam[i] is not None else 0.0
+            stored = self._spring_energy(p if mode == 1 else z[4 * i + 3]) if self.model == "fender" else 0.0
+            out.append(ContactOutput(in_contact=mode > 0, mode=mode, penetration=p, distance=-p, normal_speed=w,
+                                     force=F, impact_speed=z[4 * i + 1], energy=z[4 * i + 2], stored=stored))
+        return tuple(out)
+
+    def effective_mass(self, psi, wall=0):
+        """m_eff = 1 / (G . M^-1 G) [kg] of wall ``wall`` at heading ``psi``."""
+        c, s, g3, p, w = self._geometry(0.0, 0.0, math.cos(psi), math.sin(psi), 0.0, 0.0, 0.0, wall)
+        G = np.array([c, s, g3])
+        return 1.0 / float(G @ np.array(self._Mi) @ G)
+
+    def step_penetration_bound(self, psi, impact_speed, push=0.0, wall=0):
+        """Largest penetration [m] of ``step`` after an impact at ``impact_speed`` [m/s] with a normal push
+        ``push`` [N] into the wall: w^2 / (2 a), a = (F_q - push) / m_eff (inf if push >= F_q)."""
+        a = (self.step_force - push) / self.effective_mass(psi, wall)
+        return math.inf if a <= 0 else impact_speed ** 2 / (2.0 * a)
+
+
+def open_loop_system(quay, tau_ext=(0.0, 0.0, 0.0)):
+    """The vessel against the quay under a given load, as a :class:`hybrid.HybridSystem`.
+
+    State ``x = (N, E, psi, u, v, r, z...)``. ``tau_ext`` is a body-frame load
+    (3 floats) or a callable ``tau_ext(t, x) -> 3 floats``. A template for the
+    closed loop and the system the quay tests and benchmark run.
+    """
+    import hybrid
+    from hybrid.sets import Sublevel, everywhere
+
+    if callable(tau_ext):
+        load = tau_ext
+    else:
+        const = tuple(float(a) for a in tau_ext)
+        load = lambda t, x: const  # noqa: E731
+    n = 6 + quay.n_z
+
+    def f(x, t):
+        xl = x.tolist()
+        eta, nu, z = xl[0:3], xl[3:6], xl[6:]
+        nd, _, zd = quay.flow(eta, nu, z, load(t, xl))
+        psi = eta[2]
+        c, s = math.cos(psi), math.sin(psi)
+        u, v, r = nu
+        out = [c * u - s * v, s * u + c * v, r, nd[0], nd[1], nd[2]]
+        out.extend(zd)
+        return np.array(out)
+
+    def h(x, t):
+        xl = x.tolist()
+        return -quay.jump_guard(xl[0:3], xl[3:6], xl[6:], load(t, xl))
+
+    def g(x, t):
+        xl = x.tolist()
+        nu, z = quay.jump(xl[0:3], xl[3:6], xl[6:], load(t, xl))
+        return np.array(xl[0:3] + list(nu) + list(z))
+
+    names = ("N", "E", "psi", "u", "v", "r") + quay.state_names
+    return hybrid.HybridSystem(f, g, flow_set=everywhere, jump_set=Sublevel(h, name="quay"),
+                               state_names=names, dimension=n, name=f"vessel+quay({quay.model})")
