@@ -464,7 +464,7 @@ class WindageParams:
         Label.
 
     Defaults are Blendermann's offshore supply vessel row (Blendermann 1994;
-    Fossen 2021, Table 10.x): CD_t 0.90, CD_lAF 0.55 / 0.80, delta 0.55.
+    Fossen 2021, §10.1.2): CD_t 0.90, CD_lAF 0.55 / 0.80, delta 0.55.
     """
 
     A_Fw: float
