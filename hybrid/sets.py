@@ -52,7 +52,10 @@ DEFAULT_TOL = 1e-9
 
 
 def _arity(func, what):
-    """Number of positional arguments ``func`` wants: 1 (x), 2 (x, t) or 3 (x, t, j)."""
+    """Number of positional arguments ``func`` wants: 1 (x), 2 (x, t) or 3 (x, t, j).
+
+    Only arguments without defaults count.
+    """
     if not callable(func):
         raise TypeError(f"{what} must be callable, got {type(func).__name__}")
     try:
@@ -65,12 +68,12 @@ def _arity(func, what):
     required = [p for p in params if p.default is p.empty]
     if var:
         return 3
-    n = len(params)
     if len(required) > 3:
         raise TypeError(f"{what} must take (x), (x, t) or (x, t, j); it requires {len(required)} arguments")
-    if n == 0:
+    if not params:
         raise TypeError(f"{what} must take (x), (x, t) or (x, t, j); it takes no arguments")
-    return min(n, 3)
+    # arguments with defaults are left alone (so `lambda x, a=a: ...` is a function of x)
+    return max(1, len(required))
 
 
 def normalize_callable(func, what):

@@ -73,6 +73,31 @@ _EPS = np.finfo(float).eps
 _F_TEND, _F_LEAVE_C, _F_ENTER_D, _F_BLOWUP, _F_FAILED = range(5)
 
 
+def _evaluator(sol):
+    """A fast scalar-time evaluator of one step's dense output.
+
+    scipy's RkDenseOutput builds its power vector with np.tile and cumprod on
+    every call, which dominates event location; for the explicit Runge-Kutta
+    interpolants (``y_old + h Q [x, x^2, ...]``) we evaluate the same
+    polynomial directly. Other interpolants are called as they are.
+    """
+    Q = getattr(sol, "Q", None)
+    if Q is None or type(sol).__name__ != "RkDenseOutput":
+        return sol
+    t_old, h, y_old = sol.t_old, sol.h, sol.y_old
+    order = Q.shape[1]
+
+    def ev(t):
+        x = (t - t_old) / h
+        p = np.empty(order)
+        acc = 1.0
+        for k in range(order):
+            acc *= x
+            p[k] = acc
+        return y_old + h * (Q @ p)
+    return ev
+
+
 def _check_options(system, x0, t_span, j_max, priority, method, rtol, atol, max_step, first_step,
                    event_scan, set_tol, zeno_jumps, zeno_time):
     if not isinstance(system, HybridSystem):
@@ -199,6 +224,8 @@ class _Run:
         self.solver_options = solver_options
         self.nfev = 0
         self.nsteps = 0
+        self.reuse_step = True
+        self._next_h = None
 
     # -- decisions ---------------------------------------------------------------
     def _gc(self, x, t, j):
@@ -363,8 +390,11 @@ class _Run:
         check_c = self.c_const is None
         hc, hd = self.hc, self.hd
         kw = dict(rtol=self.rtol, atol=self.atol, max_step=self.max_step, **self.solver_options)
-        if self.first_step is not None:
-            kw["first_step"] = min(self.first_step, self.tf - t0) if math.isfinite(self.tf) else self.first_step
+        first = self.first_step if self.first_step is not None else self._next_h
+        if first is not None and first > 0 and "first_step" not in self.solver_options:
+            room = self.tf - t0
+            if room > 0:
+                kw["first_step"] = min(first, room)
         solver = self.method_cls(fun, t0, x0, self.tf, **kw)
         d_outside = d_outside_start if self.d_const is None else True
         scan = self.scan
@@ -398,31 +428,60 @@ class _Run:
                         pts = ((t_new, y_new),)
                     t_prev = t_old
                     for (ti, yi) in pts:
-                        if check_c and hc(yi, ti, j) > 0.0:
-                            te = self._locate(hc, sol, t_prev, ti, j, rising=True)
-                            return self._stop(_F_LEAVE_C, te, sol, seg_t, seg_x)
+                        c_cross = check_c and hc(yi, ti, j) > 0.0
+                        d_cross = False
                         if check_d:
                             vd = hd(yi, ti, j)
                             if d_outside:
                                 if vd <= 0.0:
                                     if self.priority == "jump" or self._coin():
-                                        te = self._locate(hd, sol, t_prev, ti, j, rising=False)
-                                        return self._stop(_F_ENTER_D, te, sol, seg_t, seg_x)
-                                    d_outside = False
+                                        d_cross = True
+                                    else:
+                                        d_outside = False
                             elif vd > 0.0:
                                 d_outside = True
+                        if d_cross:
+                            te = self._locate(hd, sol, t_prev, ti, j, rising=False)
+                            if c_cross and hc(_evaluator(sol)(te), te, j) > self.tol:
+                                tc = self._locate(hc, sol, t_prev, te, j, rising=True)
+                                if tc < te:      # left C before reaching D
+                                    return self._stop(_F_LEAVE_C, tc, sol, seg_t, seg_x)
+                            return self._stop(_F_ENTER_D, te, sol, seg_t, seg_x)
+                        if c_cross:
+                            te = self._locate(hc, sol, t_prev, ti, j, rising=True)
+                            return self._stop(_F_LEAVE_C, te, sol, seg_t, seg_x)
                         t_prev = ti
                 seg_t.append(t_new); seg_x.append(y_new.copy())
         finally:
             self.nfev += solver.nfev
+            # the step size the solver would take next seeds the next flow (scipy's initial-step
+            # estimate costs two flow-map calls and is often far off right after a jump)
+            h = getattr(solver, "h_abs", None)
+            self._next_h = h if (self.reuse_step and h is not None and math.isfinite(h) and h > 0) else None
 
     def _locate(self, h, sol, ta, tb, j, rising):
         """Time in (ta, tb] where guard ``h`` along ``sol`` crosses 0 (rising: from <= 0 to > 0)."""
+        ev = _evaluator(sol)
+
         def gfun(s):
-            return float(h(sol(s), s, j))
+            return float(h(ev(s), s, j))
         ga = gfun(ta)
-        if (rising and ga > 0.0) or (not rising and ga <= 0.0):
-            return ta       # only at a flow's start point, which sat on the boundary within tolerance
+        if (rising and ga >= 0.0) or (not rising and ga <= 0.0):
+            # Only at a flow's start, which sits on the boundary (within tolerance): does the
+            # flow cross at once, or move inside first and cross later in this interval?
+            # Probe toward ta by halving: the first inside point brackets the later crossing.
+            hi, found = tb, False
+            for _ in range(64):
+                tn = ta + (hi - ta) * 0.5
+                if tn <= ta:
+                    break
+                gn = gfun(tn)
+                if (rising and gn <= 0.0) or (not rising and gn > 0.0):
+                    ta, ga, tb, found = tn, gn, hi, True
+                    break
+                hi = tn
+            if not found:
+                return ta          # it crosses at once
         gb = gfun(tb)
         if gb == 0.0:
             # brentq needs a strict bracket; tb itself is on the boundary
@@ -437,7 +496,7 @@ class _Run:
         return te
 
     def _stop(self, outcome, te, sol, seg_t, seg_x):
-        xe = np.asarray(sol(te), dtype=float)
+        xe = np.asarray(_evaluator(sol)(te), dtype=float)
         if te != seg_t[-1]:
             seg_t.append(te); seg_x.append(xe)
         else:
