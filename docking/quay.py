@@ -547,7 +547,8 @@ class Quay:
                 if model == "step":
                     out.append(((lam[i] - self.step_force) / Fr, i, "give_way"))
             else:
-                out.append((-p / Lr, i, "exit"))
+                # hysteresis of 1e-9 L_pp: the exit cannot fire on the located entry point itself
+                out.append((-p / Lr - 1e-9, i, "exit"))
         return out
 
     def guards(self, eta, nu, z, tau_ext):
@@ -619,6 +620,11 @@ class Quay:
             return nu, z
         if kind == "give_way":
             z[b] = 1.0
+            return nu, z
+        # a position transition located with the vessel moving the other way is not a crossing
+        # (clearly: beyond the mode's small-speed threshold; below it, contact logic decides)
+        tiny = self.slide_speed if model == "step" else self.rest_speed
+        if (kind == "arrive" and w < -tiny) or (kind == "exit" and w > tiny):
             return nu, z
         if model == "step":
             if kind == "arrive":

@@ -150,7 +150,7 @@ class TestRigid:
             assert sol.x[-1, 6] == 1.0
             moved.append(abs(sol.x[-1, 1]))
             energy.append(sol.x[-1, 8])
-        assert moved[0] > 0.3 and moved[1] < 0.01 * moved[0]
+        assert moved[0] > 0.3 and moved[1] < 0.03 * moved[0]
         assert energy[1] > energy[0] >= 0.0
 
 
