@@ -85,7 +85,22 @@ def _evaluator(sol):
     if Q is None or type(sol).__name__ != "RkDenseOutput":
         return sol
     t_old, h, y_old = sol.t_old, sol.h, sol.y_old
-    order = Q.shape[1]
+    n, order = Q.shape
+    if n * order <= 48:
+        # small systems: plain floats beat numpy's per-call overhead
+        rows, y0 = Q.tolist(), y_old.tolist()
+        rng = range(order - 1, -1, -1)
+
+        def ev(t):
+            x = (t - t_old) / h
+            out = []
+            for row, yk in zip(rows, y0):
+                acc = 0.0
+                for i in rng:
+                    acc = (acc + row[i]) * x
+                out.append(yk + h * acc)
+            return np.array(out)
+        return ev
 
     def ev(t):
         x = (t - t_old) / h
@@ -420,9 +435,13 @@ class _Run:
                         sol = solver.dense_output()
                     # sample points in this step: interior scan points, then the end
                     if scan is not None:
-                        ts = t_old + (t_new - t_old) * scan
-                        ys = sol(ts)
-                        pts = [(ts[k], ys[:, k]) for k in range(ts.size)]
+                        ts = (t_old + (t_new - t_old) * scan).tolist()
+                        ev = _evaluator(sol)
+                        if ev is sol:
+                            ys = sol(np.asarray(ts))
+                            pts = [(ts[k], ys[:, k]) for k in range(len(ts))]
+                        else:
+                            pts = [(tk, ev(tk)) for tk in ts]
                         pts.append((t_new, y_new))
                     else:
                         pts = ((t_new, y_new),)
