@@ -273,6 +273,10 @@ class Quay:
         L, m = vessel.L_pp, vessel.mass
         vref = math.sqrt(GRAVITY * L)
         self.L_ref = L
+        # Baumgarte gains of the contact constraints: wb = sqrt(g / L_pp) (2.2 rad/s for cs3;
+        # assumed, because it is well above the vessel's bandwidth and Froude-invariant)
+        wb = math.sqrt(9.81 / L)
+        self._kb1, self._kb2 = 2.0 * wb, wb * wb
         self.F_ref = m * GRAVITY
         self.M_sym = 0.5 * (vessel.M + vessel.M.T)
         Mi = np.linalg.inv(vessel.M)
@@ -457,7 +461,9 @@ class Quay:
                 c, s, g3, p, w = self._geometry(N, E, cp, sp, u, v, r, i)
                 xo, yo = self._geo[i][3], self._geo[i][4]
                 gdot_nu = r * (s * u - c * v) - r * r * (xo * c + yo * s)
-                b = gdot_nu + c * a0 + s * a1 + g3 * a2
+                # Baumgarte stabilisation (Baumgarte 1972): w' = -2 wb w - wb^2 p instead of w' = 0,
+                # so integration error cannot let the constrained vessel drift into the wall
+                b = gdot_nu + c * a0 + s * a1 + g3 * a2 + self._kb1 * w + self._kb2 * p
                 # direction of the constraint load (normal + friction)
                 if mu > 0.0:
                     t3 = xo * c + yo * s
@@ -541,7 +547,8 @@ class Quay:
                 else:
                     out.append((-lam[i] / Fr, i, "separate"))
             elif mode < 0.5:
-                out.append((p / Lr, i, "arrive"))
+                # hysteresis of 1e-9 L_pp, as for "exit": a release at p ~ 0 cannot re-arrive at once
+                out.append((p / Lr - 1e-9, i, "arrive"))
             elif model == "rigid" or mode > 1.5:
                 out.append((-lam[i] / Fr, i, "release"))
                 if model == "step":
