@@ -32,7 +32,7 @@ mission.quay_time  s at the quay before departure (default 100, Table 5.1)
 mission.departure_time  absolute time of an external departure signal, s,
                    or "none" (default none: use quay_time)
 berthing.bias      b_max per wall, N (default 1.0 = 10 % of max thrust, 4.2.2)
-berthing.ramp_time T of the bias ramp (4.4), s (default 20, ours: keeps the
+berthing.ramp_time T of the bias ramp (4.4), s (default 25, ours: keeps the
                    step-model bounce below the thesis's 15 cm, section 6.1)
 unberthing.method  UNB1 | UNB2 (default UNB1)
 unberthing.reset_distance  m, or "none" for no reset (default none)
@@ -88,7 +88,7 @@ DEFAULTS = {
     "start": {"pose": [0.0, 0.0, 0.0], "velocity": [0.0, 0.0, 0.0]},
     "mission": {"berth": [3.0, 5.0, 90.0], "final": [0.0, 0.0, 180.0], "berth_switch_distance": 0.5,
                 "quay_time": 100.0, "departure_time": None},
-    "berthing": {"bias": 1.0, "ramp_time": 20.0},
+    "berthing": {"bias": 1.0, "ramp_time": 25.0},
     "unberthing": {"method": "UNB1", "reset_distance": None, "switch": "SW1", "switch_distance": 0.5,
                    "wind_feedforward": False, "feedforward_accuracy": 1.0,
                    "feedforward_bias": [0.0, 0.0, 0.0], "adaptive_reset": False},
