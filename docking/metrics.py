@@ -13,7 +13,8 @@ clear_time                s, first time after departure at which the vessel is a
                           ``switch_distance`` from every wall
 clear_duration            s, ``clear_time - unberthing_start``
 handover_time             s, UNB2 hand-over to DP (sup 3 -> 4)
-recontact                 bool, a contact after the vessel had left every wall after departure
+recontact                 bool, after departure, a contact with a wall the vessel had been at
+                          least ``criteria.recontact_clearance`` away from (a slam)
 recontact_speed           m/s, largest normal speed of such a re-contact
 max_thrust_utilisation    max over time and DOF of |tau produced| / tau_max
 final_pose_error          m, distance to the final set-point at the end
@@ -112,15 +113,21 @@ def compute(loop, sol, S=None):
         m["clear_time"] = _first(clear, t)
         if m["clear_time"] is not None:
             m["clear_duration"] = m["clear_time"] - t_dep
-        left = _first(after & ~any_contact, t)
-        if left is not None:
-            again = (t > left) & any_contact
-            m["recontact"] = bool(again.any())
-            if m["recontact"]:
-                speeds = [s for (tk, i, s) in impacts if tk > left]
-                m["recontact_speed"] = max(speeds) if speeds else 0.0
-                m["recontact_time"] = _first(again, t)
-
+        # re-contact: touching a wall again after having been clear of it by recontact_clearance
+        clearance = phys["criteria"]["recontact_clearance"]
+        first_again = None
+        for i in range(len(walls)):
+            away = _first(after & (dist[:, i] >= clearance), t)
+            if away is None:
+                continue
+            tk = _first((t > away) & contact[:, i], t)
+            if tk is not None and (first_again is None or tk < first_again[0]):
+                first_again = (tk, i, away)
+        if first_again is not None:
+            m["recontact"] = True
+            m["recontact_time"] = first_again[0]
+            speeds = [s for (tk, i, s) in impacts if tk >= first_again[2] and i == first_again[1]]
+            m["recontact_speed"] = max(speeds) if speeds else 0.0
     tau_max = np.asarray(loop.plant._tmax)
     m["max_thrust_utilisation"] = float(np.max(np.abs(S["tau"]) / tau_max))
     fin = phys["mission"]["final"]

@@ -548,7 +548,7 @@ class Quay:
                     out.append((-lam[i] / Fr, i, "separate"))
             elif mode < 0.5:
                 # hysteresis of 1e-9 L_pp, as for "exit": a release at p ~ 0 cannot re-arrive at once
-                out.append((p / Lr - 1e-9, i, "arrive"))
+                out.append(((p - z[4 * i + 3]) / Lr - 1e-9, i, "arrive"))
             elif model == "rigid" or mode > 1.5:
                 out.append((-lam[i] / Fr, i, "release"))
                 if model == "step":
@@ -624,6 +624,9 @@ class Quay:
             return nu, z
         if kind in ("release",):
             z[b] = 0.0
+            # remember where it let go: a constrained vessel may sit a few nm (solver tolerance)
+            # past the wall, and "arrive" must then wait for a real inward motion, not fire at once
+            z[b + 3] = max(p, 0.0)
             return nu, z
         if kind == "give_way":
             z[b] = 1.0
@@ -632,7 +635,11 @@ class Quay:
         # (clearly: beyond the mode's small-speed threshold; below it, contact logic decides)
         tiny = self.slide_speed if model == "step" else self.rest_speed
         if (kind == "arrive" and w < -tiny) or (kind == "exit" and w > tiny):
+            if kind == "arrive":
+                z[b + 3] = max(p, 0.0)       # moving out: re-arm the arrival beyond this point
             return nu, z
+        if kind == "arrive":
+            z[b + 3] = 0.0
         if model == "step":
             if kind == "arrive":
                 z[b + 1] = w
@@ -666,6 +673,7 @@ class Quay:
         z2[b + 2] += self._kinetic(nu) - self._kinetic(nu_p)
         if lam_i < 0.0:
             z2[b] = 0.0  # plastic impact, but the net force already pulls it away
+            z2[b + 3] = max(p, 0.0)
         return tuple(nu_p.tolist()), z2
 
     def jump(self, eta, nu, z, tau_ext, tol=1e-12):

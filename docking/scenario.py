@@ -97,7 +97,7 @@ DEFAULTS = {
                 "observer": False},
     "sim": {"t_end": 400.0, "rtol": 1e-6, "atol": 1e-8, "max_step": 2.0, "method": "RK45"},
     "criteria": {"clear_within": 60.0, "max_bounce": 0.15, "max_impact_speed": None,
-                 "no_recontact": True, "max_final_error": None},
+                 "no_recontact": True, "recontact_clearance": 0.05, "max_final_error": None},
 }
 
 # Froude dimension of each scalar (or each component): exponent of lambda.
@@ -114,7 +114,7 @@ _DIM = {
     "wind.speed": 0.5, "wind.onset": 0.5,
     "control.dp_omega": -0.5, "control.ref_omega": -0.5,
     "sim.t_end": 0.5, "sim.max_step": 0.5,
-    "criteria.clear_within": 0.5, "criteria.max_bounce": 1, "criteria.max_impact_speed": 0.5,
+    "criteria.clear_within": 0.5, "criteria.max_bounce": 1, "criteria.recontact_clearance": 1, "criteria.max_impact_speed": 0.5,
     "criteria.max_final_error": 1,
 }
 
@@ -249,6 +249,7 @@ _CHECKS = {
     "criteria.max_bounce": _opt(_pos("m")),
     "criteria.max_impact_speed": _opt(_pos("m/s")),
     "criteria.no_recontact": _bool,
+    "criteria.recontact_clearance": _pos("m"),
     "criteria.max_final_error": _opt(_pos("m")),
 }
 

@@ -1,0 +1,7 @@
+"""``python -m docking`` is the ``docking`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
