@@ -55,3 +55,33 @@ def zeno_time(h0=1.0, gamma=GAMMA, lam=0.8):
 
 x0 = np.array([1.0, 0.0])
 t_span = (0.0, 10.0)
+
+
+def main(argv=None):
+    """``python -m hybrid.examples [--plot FILE.png]``: solve the ball, print its jump times, plot it."""
+    import argparse
+
+    from ..solver import solve
+    ap = argparse.ArgumentParser(prog="python -m hybrid.examples", description="Solve the bouncing ball, print "
+                                 "its jump times against the closed form, and plot it.")
+    ap.add_argument("--plot", default="bouncing_ball.png", help="PNG to write (default bouncing_ball.png)")
+    ap.add_argument("--lam", type=float, default=0.8, help="restitution (default 0.8)")
+    a = ap.parse_args(argv)
+    sol = solve(system(lam=a.lam), x0, t_span, rtol=1e-10, atol=1e-12)
+    k = np.arange(1, sol.jump_count + 1)
+    exact = jump_times(k, lam=a.lam)
+    print(f"{sol.jump_count} impacts, termination {sol.termination}; Zeno time {zeno_time(lam=a.lam):.12f} s")
+    print(" k   t_k (solver)        t_k (closed form)   rel. error")
+    for i in range(min(10, sol.jump_count)):
+        print(f"{i + 1:2d}   {sol.jump_times[i]:.15f}   {exact[i]:.15f}   {abs(sol.jump_times[i] - exact[i]) / exact[i]:.1e}")
+    from matplotlib.figure import Figure
+
+    from ..plotting import plot_flows, plot_time_domain
+    fig = Figure(figsize=(8, 6), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1)
+    plot_flows(sol, ax=ax1)
+    plot_time_domain(sol, ax=ax2)
+    ax1.set_title(f"bouncing ball, restitution {a.lam}")
+    fig.savefig(a.plot, dpi=110)
+    print(f"figure: {a.plot}")
+

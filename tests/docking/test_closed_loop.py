@@ -1,0 +1,117 @@
+"""The closed loop as one hybrid system: invariants over random scenarios, rotation and Froude scaling."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from docking import closed_loop, metrics, scenario
+from docking.api import run
+from hybrid import TerminationCause
+from hybrid.testing import check_flows_in_flow_set, check_jumps, check_time_domain
+from tests.internal.runs import case
+
+
+def rotated(raw, theta_deg, shift=(0.0, 0.0)):
+    """The thesis set-up moved rigidly: rotated by theta about the origin, then shifted."""
+    th = math.radians(theta_deg)
+    c, s = math.cos(th), math.sin(th)
+
+    def pt(n, e):
+        return [c * n - s * e + shift[0], s * n + c * e + shift[1]]
+
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in raw.items()}
+    base = scenario.DEFAULTS
+    out["quay"] = dict(raw.get("quay", {}))
+    qp = out["quay"].get("position", base["quay"]["position"])
+    out["quay"]["position"] = pt(*qp)
+    out["quay"]["beta"] = [b + theta_deg for b in out["quay"].get("beta", base["quay"]["beta"])]
+    out["mission"] = dict(raw.get("mission", {}))
+    for key in ("berth", "final"):
+        p = out["mission"].get(key, base["mission"][key])
+        out["mission"][key] = pt(p[0], p[1]) + [p[2] + theta_deg]
+    out["start"] = dict(raw.get("start", {}))
+    p = out["start"].get("pose", base["start"]["pose"])
+    out["start"]["pose"] = pt(p[0], p[1]) + [p[2] + theta_deg]
+    out["wind"] = dict(raw.get("wind", {}))
+    out["wind"]["direction_from"] = out["wind"].get("direction_from", base["wind"]["direction_from"]) + theta_deg
+    return out
+
+
+def thesis_raw(name):
+    import tomllib
+    return tomllib.loads(scenario.scenario_path(name).read_text())
+
+
+COMPARED = ("berthing_time", "first_contact_time", "unberthing_start", "handover_time", "clear_time",
+            "impact_speed", "max_bounce", "final_pose_error", "max_thrust_utilisation")
+
+
+def assert_same_metrics(a, b, time_scale=1.0, length_scale=1.0, rel=2e-3):
+    scale = {"berthing_time": time_scale, "first_contact_time": time_scale, "unberthing_start": time_scale,
+             "handover_time": time_scale, "clear_time": time_scale, "impact_speed": length_scale / time_scale,
+             "max_bounce": length_scale, "final_pose_error": length_scale, "max_thrust_utilisation": 1.0}
+    for k in COMPARED:
+        va, vb = a.metrics[k], b.metrics[k]
+        assert (va is None) == (vb is None), k
+        if va is not None:
+            assert vb == pytest.approx(va * scale[k], rel=rel, abs=1e-3 * scale[k]), k
+    assert a.success == b.success
+    assert [m["sup"] for m in a.modes] == [m["sup"] for m in b.modes]
+
+
+@pytest.mark.parametrize("theta", [37.0, -120.0])
+def test_rotated_scenario_gives_the_same_metrics(theta):
+    name = "s2_unb2_sw1_ff"
+    base = case(name)
+    turned = run(rotated(thesis_raw(name), theta, shift=(12.0, -7.0)) | {"name": "rotated"})
+    assert_same_metrics(base, turned)
+
+
+def test_froude_scaled_scenario_maps_by_froude_laws():
+    name = "s2_unb1_reset05"
+    base = case(name)
+    raw = thesis_raw(name) | {"name": "full", "scale": 30.0}
+    full = run(raw)
+    assert full.loop.vessel.mass == pytest.approx(86.5 * 30 ** 3)
+    assert_same_metrics(base, full, time_scale=math.sqrt(30.0), length_scale=30.0, rel=5e-3)
+
+
+@st.composite
+def random_scenarios(draw):
+    raw = {"name": "random",
+           "unberthing": {"method": draw(st.sampled_from(["UNB1", "UNB2"])),
+                          "switch": draw(st.sampled_from(["SW1", "SW2"])),
+                          "reset_distance": draw(st.sampled_from(["none", 0.1, 0.5])),
+                          "wind_feedforward": draw(st.booleans())},
+           "wind": {"speed": draw(st.floats(0.0, 3.0)), "direction_from": draw(st.floats(0.0, 360.0)),
+                    "onset": draw(st.floats(140.0, 260.0))},
+           "sim": {"t_end": 330.0}}
+    theta = draw(st.floats(-180.0, 180.0))
+    shift = (draw(st.floats(-20.0, 20.0)), draw(st.floats(-20.0, 20.0)))
+    return rotated(raw, theta, shift)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(raw=random_scenarios())
+def test_random_scenarios_keep_the_supervisor_invariants(raw):
+    res = run(raw)
+    sol, loop = res.solution, res.loop
+    assert sol.termination not in (TerminationCause.ZENO, TerminationCause.SOLVER_FAILED), sol.message
+    check_time_domain(sol)
+    check_jumps(sol, loop.system, tol=1e-6)
+    check_flows_in_flow_set(sol, loop.system)
+    sup = res.signals["sup"]
+    assert np.all(np.diff(sup) >= 0)                         # the mode only increases
+    assert np.all(np.diff(sup) <= 1)
+    assert sup[-1] - sup[0] <= 3
+    ctrl_j = sol.x[:, loop.index("ctrl.j")]
+    assert ctrl_j[-1] == sup[-1] - 1                          # every controller jump raises sup by one
+    # the PID integrator is constant outside DP
+    z = sol.x[:, [loop.index(n) for n in ("ctrl.zN", "ctrl.zE", "ctrl.zpsi")]]
+    unb2 = raw["unberthing"]["method"] == "UNB2"
+    not_dp = (sup == 2) | ((sup == 3) & unb2)
+    if not_dp.sum() > 1:
+        held = z[not_dp]
+        assert np.allclose(held, held[0], rtol=0, atol=1e-12)

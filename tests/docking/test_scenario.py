@@ -1,0 +1,81 @@
+import math
+
+import pytest
+
+from docking import scenario
+from docking.errors import ConfigError
+
+
+def test_every_shipped_scenario_loads_and_has_a_description():
+    rows = scenario.list_scenarios()
+    assert len(rows) == 13
+    for name, desc in rows:
+        cfg = scenario.load(name)
+        assert cfg["name"] == name and desc.startswith("Thesis S")
+
+
+def test_thesis_setup_defaults():
+    cfg = scenario.load("s2_unb2_sw1")
+    assert cfg["quay"]["position"] == [3.0, 5.0] and cfg["quay"]["beta"] == [0.0, 90.0]
+    assert cfg["mission"]["berth"] == [3.0, 5.0, 90.0] and cfg["mission"]["final"] == [0.0, 0.0, 180.0]
+    assert cfg["mission"]["berth_switch_distance"] == 0.5 and cfg["mission"]["quay_time"] == 100.0
+    assert cfg["wind"] == {"speed": 2.7, "direction_from": 180.0, "onset": 180.0, "spectrum": "none", "seed": 0}
+    assert cfg["unberthing"]["method"] == "UNB2" and cfg["unberthing"]["switch"] == "SW1"
+
+
+def test_overrides_are_parsed_like_toml_values():
+    cfg = scenario.load("s1_unb1_reset05", {"wind.speed": "3.5", "unberthing.method": "UNB2",
+                                            "unberthing.wind_feedforward": "true",
+                                            "unberthing.reset_distance": "none", "quay.beta": "[10, 100]"})
+    assert cfg["wind"]["speed"] == 3.5 and cfg["unberthing"]["method"] == "UNB2"
+    assert cfg["unberthing"]["wind_feedforward"] is True and cfg["unberthing"]["reset_distance"] is None
+    assert cfg["quay"]["beta"] == [10.0, 100.0]
+
+
+@pytest.mark.parametrize("key, value, match", [
+    ("wind.sped", "3", r"wind.sped: unknown scenario key; keys of \[wind\]: direction_from"),
+    ("wind.speed", "-1", r"wind.speed: must be in \[0, inf\] m/s"),
+    ("unberthing.method", "UNB3", "unberthing.method: must be one of UNB1, UNB2"),
+    ("start.pose", "[1, 2]", r"start.pose: must be a list of 3 numbers"),
+    ("control.observer", "maybe", "control.observer: must be true or false"),
+    ("wind.seed", "1.5", "wind.seed: must be a non-negative integer"),
+    ("nosuch.key", "1", "nosuch.key: unknown scenario key; tables:"),
+    ("quay.model", "soft", "quay.model: must be one of step, rigid, fender"),
+])
+def test_bad_values_name_the_key_and_what_is_allowed(key, value, match):
+    with pytest.raises(ConfigError, match=match):
+        scenario.load("s1_unb1_reset05", {key: value})
+
+
+def test_unknown_scenario_lists_the_known_ones():
+    with pytest.raises(ConfigError, match="unknown scenario 'nope'; known: s1_unb1_noreset"):
+        scenario.load("nope")
+
+
+def test_adaptive_reset_only_with_unb1():
+    with pytest.raises(ConfigError, match="unberthing.adaptive_reset"):
+        scenario.load("s2_unb2_sw1", {"unberthing.adaptive_reset": "true"})
+
+
+def test_froude_scaling_exponents():
+    cfg = scenario.load("s2_unb2_sw1", {"scale": "4"})
+    s = scenario.scaled(cfg)
+    assert s["quay"]["position"] == [12.0, 20.0]                     # lengths x lambda
+    assert s["mission"]["berth"] == [12.0, 20.0, 90.0]               # angles unchanged
+    assert s["mission"]["quay_time"] == 200.0                        # times x sqrt(lambda)
+    assert s["wind"]["speed"] == pytest.approx(5.4)                  # speeds x sqrt(lambda)
+    assert s["berthing"]["bias"] == 64.0                             # forces x lambda^3
+    assert s["control"]["dp_omega"] == pytest.approx(0.15)           # rad/s / sqrt(lambda)
+    assert s["unberthing"]["feedforward_bias"] == [0.0, 0.0, 0.0]
+    assert cfg["quay"]["position"] == [3.0, 5.0]                     # the config itself is untouched
+
+
+def test_toml_file_path(tmp_path):
+    p = tmp_path / "mine.toml"
+    p.write_text('description = "mine"\n[wind]\nspeed = 1.0\n')
+    cfg = scenario.load(str(p))
+    assert cfg["name"] == "mine" and cfg["wind"]["speed"] == 1.0
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[wind\n")
+    with pytest.raises(ConfigError, match="is not valid TOML"):
+        scenario.load(str(bad))
