@@ -464,7 +464,9 @@ class TestDask:
         a, b = load_results(tmp_path / "l.db"), load_results(tmp_path / "d.db")
         assert _essence(a) == _essence(b)
         assert {r["key"] for r in a} == {r["key"] for r in b}
-        assert {(r["key"], r["error_type"], r["error"]) for r in a} == {(r["key"], r["error_type"], r["error"]) for r in b}
+        def errors(rows):
+            return {(r["key"], r["error_type"], r["error"]) for r in rows}
+        assert errors(a) == errors(b)
 
     def test_resume_on_dask(self, tmp_path, dask_client, call_log):
         c = small_campaign()
@@ -490,3 +492,16 @@ class TestDask:
 
 def test_fakes_module_is_importable_by_name():
     assert fakes.fake_run.__module__ == "tests.docking.campaign_fakes"
+
+
+def test_docs_examples_run(tmp_path, monkeypatch):
+    """The python blocks of docs/campaigns.md run as written (the first needs docking.api)."""
+    import re
+    pytest.importorskip("docking.api")
+    text = (ROOT / "docs" / "campaigns.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 2
+    monkeypatch.chdir(tmp_path)
+    for code in blocks:
+        exec(compile(code, "docs/campaigns.md", "exec"), {"__name__": "__main__"})
+    assert len(load_results(tmp_path / "wind-demo.db")) == 4
