@@ -953,6 +953,14 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
                                     "top-level function of an importable module, or workers=0, or Dask") from None
                 n = min(workers or _default_workers(), len(todo))
                 _run_local(todo, run_fn, base, n, mp_context, handle)
+        except KeyboardInterrupt:
+            if bar is not None:
+                bar.close()
+                bar = None
+            print(f"{camp_name}: interrupted; {sum(counts.values())} runs of this call are saved in {db} "
+                  f"({skipped + sum(counts.values())} of {len(points)} in all): run again to finish the rest",
+                  file=sys.stderr)
+            raise
         finally:
             if bar is not None:
                 bar.close()
