@@ -79,16 +79,20 @@ class Plant:
         self._speed_dir = wind.speed_direction
         from .wind import wind_load
         self._wind_load = wind_load
+        self._wkey, self._wval = None, (0.0, 0.0, 0.0)
 
     def initial_state(self, pose, velocity=(0.0, 0.0, 0.0), t0=0.0):
         z = self.quay.initial_state(pose)
         return np.array(list(pose) + list(velocity) + [0.0, 0.0, 0.0, t0] + list(z))
 
     def wind_body(self, xl):
+        key = (xl[9], xl[2], xl[3], xl[4])
+        if key == self._wkey:          # output and flow at the same point share one evaluation
+            return self._wval
         V, b = self._speed_dir(xl[9])
-        if V == 0.0:
-            return (0.0, 0.0, 0.0)
-        return self._wind_load(V, b, xl[2], xl[3], xl[4], self.windage)
+        w = (0.0, 0.0, 0.0) if V == 0.0 else self._wind_load(V, b, xl[2], xl[3], xl[4], self.windage)
+        self._wkey, self._wval = key, w
+        return w
 
     def _ext(self, xl):
         w = self.wind_body(xl)
@@ -289,6 +293,7 @@ def build(config):
                           f"allowed up to {PRESET_SCALE[preset]:g}")
     wind = Wind(WindParams(speed=w["speed"], direction_from=w["direction_from"], onset=w["onset"],
                            spectrum=w["spectrum"], seed=w["seed"], scale=vessel_scale,
+                           f_max=w["f_max"], dt=0.2 / w["f_max"],
                            duration=max(phys["sim"]["t_end"] * 1.05, 10.0)))
     plant = Plant(vessel, thr, quay, wind, _windage_for(vessel))
 

@@ -57,6 +57,51 @@ def _first(mask, t):
     return float(t[idx[0]]) if idx.size else None
 
 
+def _dist_fn(loop):
+    """Distances to every wall as a function of the composite state (for dense-output refinement)."""
+    iN, iE = loop.index("plant.N"), loop.index("plant.E")
+    geo = [(math.cos(w.beta), math.sin(w.beta), w.point) for w in loop.walls]
+
+    def dist(x):
+        n, e = x[iN], x[iE]
+        return np.array([-((n - p[0]) * c + (e - p[1]) * s) for c, s, p in geo])
+    return dist
+
+
+def _refine_crossing(sol, k, g):
+    """Time in (t[k-1], t[k]] where g(x) turns >= 0, from the flow segment's dense output.
+
+    Falls back to t[k] when the two samples lie in different flows or no interpolant exists.
+    """
+    t, j = sol.t, sol.j
+    if k == 0 or j[k] != j[k - 1] or t[k] == t[k - 1]:
+        return float(t[k])
+    seg = sol.segment(int(j[k]))
+    if seg.dense is None:
+        return float(t[k])
+    from scipy.optimize import brentq
+    a, b = float(t[k - 1]), float(t[k])
+    ga, gb = g(seg(a)), g(seg(b))
+    if not (ga < 0.0 <= gb):
+        return b
+    return float(brentq(lambda s: g(seg(s)), a, b, xtol=1e-9))
+
+
+def _refine_max(sol, k, f):
+    """Largest f(x) near sample k, from the dense output of the flow(s) around it."""
+    best = f(sol.x[k])
+    t, j = sol.t, sol.j
+    for lo, hi in ((k - 1, k), (k, k + 1)):
+        if lo < 0 or hi >= t.size or j[lo] != j[hi] or t[hi] == t[lo]:
+            continue
+        seg = sol.segment(int(j[lo]))
+        if seg.dense is None:
+            continue
+        for s in np.linspace(t[lo], t[hi], 17)[1:-1]:
+            best = max(best, f(seg(s)))
+    return float(best)
+
+
 def compute(loop, sol, S=None):
     """Metrics dict of a solved closed loop (``S``: :meth:`ClosedLoop.signals`, computed if None)."""
     if S is None:
@@ -92,6 +137,7 @@ def compute(loop, sol, S=None):
     # bounce: after first touching each wall, the largest distance from it while at the quay
     bounce = 0.0
     touched = False
+    dist_fn = _dist_fn(loop)
     for i in range(len(walls)):
         ti = _first(contact[:, i], t)
         if ti is None:
@@ -99,7 +145,8 @@ def compute(loop, sol, S=None):
         touched = True
         sel = (t >= ti) & ((t <= t_dep) if t_dep is not None else True)
         if sel.any():
-            bounce = max(bounce, float(dist[sel, i].max()))
+            k = int(np.flatnonzero(sel)[np.argmax(dist[sel, i])])
+            bounce = max(bounce, _refine_max(sol, k, lambda x, i=i: dist_fn(x)[i]))
     m["max_bounce"] = bounce if touched else None
 
     # clearance after departure
@@ -110,7 +157,9 @@ def compute(loop, sol, S=None):
     if t_dep is not None:
         after = t >= t_dep
         clear = after & np.all(dist >= d_sw - 1e-9, axis=1)
-        m["clear_time"] = _first(clear, t)
+        idx = np.flatnonzero(clear)
+        if idx.size:
+            m["clear_time"] = _refine_crossing(sol, int(idx[0]), lambda x: float(dist_fn(x).min()) - d_sw)
         if m["clear_time"] is not None:
             m["clear_duration"] = m["clear_time"] - t_dep
         # re-contact: touching a wall again after having been clear of it by recontact_clearance

@@ -111,13 +111,18 @@ def _deg(a):
     return np.degrees(np.asarray(a, dtype=float))
 
 
-def _mark_switches(ax, switches, annotate=False):
+def _mark_switches(ax, switches, annotate=False, span=None):
+    """Vertical markers at the mode switches; ``annotate``: "a->b" labels, staggered when close."""
+    prev, level = -math.inf, 0
+    span = max(float(span or 0.0), 1e-9)
     for ts, a, b in switches:
         ax.axvline(ts, **_SWITCH_STYLE)
         if annotate:
+            level = level + 1 if ts - prev < 0.05 * span else 0
+            prev = ts
             ax.annotate(f"{a}\u2192{b}", xy=(ts, 1.0), xycoords=("data", "axes fraction"),
-                        xytext=(2, -2), textcoords="offset points", ha="left", va="top",
-                        fontsize=7, color="0.3")
+                        xytext=(2, -2 - 8 * (level % 3)), textcoords="offset points", ha="left",
+                        va="top", fontsize=7, color="0.3")
 
 
 def _wind_onset_line(ax, res, annotate=False):
@@ -221,7 +226,7 @@ def plot_positions(res, fig=None):
 
     sup = S["sup"]
     axS.step(t, sup, where="post", color="k", lw=1.2, gid="signal:sup")
-    _mark_switches(axS, switches, annotate=True)
+    _mark_switches(axS, switches, annotate=True, span=t[-1] - t[0])
     _wind_onset_line(axS, res, annotate=True)
     top = 4 if _method(res) == "UNB2" else 3
     axS.set_ylim(0.5, top + 0.5)
@@ -246,7 +251,7 @@ def _force_axes(res, fig, pairs, title, figsize):
         for key, label, style in pairs:
             ax.plot(t, np.asarray(S[key])[:, k], label=label.format(sym=sym), gid=f"signal:{key}[{k}]", **style)
         ax.axhline(0.0, color="0.6", lw=0.6)
-        _mark_switches(ax, switches, annotate=(k == 0))
+        _mark_switches(ax, switches, annotate=(k == 0), span=t[-1] - t[0])
         _wind_onset_line(ax, res, annotate=(k == 0))
         ax.set_ylabel(f"{sym} ({dof}) [{unit}]")
         ax.grid(alpha=0.3)
@@ -374,11 +379,30 @@ def _draw_quay(ax, walls, box):
     return lines
 
 
-def _wind_arrow(ax, res, xy=(0.1, 0.12), length=32):
-    """Arrow pointing where the wind blows TO (from-direction + 180 deg), in the corner ``xy``."""
+_CORNERS = {(0, 0): "lower left", (1, 0): "lower right", (0, 1): "upper left", (1, 1): "upper right"}
+
+
+def _free_corners(res, box, pad=None):
+    """The view's corners ((x, y) in axes fraction), the farthest from the path first."""
+    S = res.signals
+    N0, N1, E0, E1 = box
+    pad = 0.5 * float(getattr(res.loop.vessel, "L_oa", 1.0)) if pad is None else pad
+    n = np.r_[S["N"], S["N_d"]]
+    e = np.r_[S["E"], S["E_d"]]
+    score = {}
+    for (cx, cy) in _CORNERS:
+        ce, cn = (E0, E1)[cx], (N0, N1)[cy]
+        score[(cx, cy)] = float(np.min(np.hypot((e - ce) / (E1 - E0), (n - cn) / (N1 - N0))))
+    return sorted(_CORNERS, key=lambda c: -score[c])
+
+
+def _wind_arrow(ax, res, corner=(0, 0), length=32):
+    """Arrow pointing where the wind blows TO (from-direction + 180 deg), near ``corner`` of the axes."""
     w = _phys(res).get("wind", {})
     if not w.get("speed", 0.0) > 0:
         return None
+    right = corner[0] == 1
+    xy = (0.9 if right else 0.1, 0.14 if corner[1] == 0 else 0.84)
     to = math.radians(w["direction_from"] + 180.0)
     dN, dE = math.cos(to), math.sin(to)
     txt = f"wind {w['speed']:g} m/s\nfrom {w['direction_from']:g}\u00b0"
@@ -388,9 +412,11 @@ def _wind_arrow(ax, res, xy=(0.1, 0.12), length=32):
                       xytext=(-dE * length, -dN * length), textcoords="offset points",
                       arrowprops=dict(arrowstyle="-|>", color="tab:cyan", lw=2.2, mutation_scale=14),
                       zorder=6, gid="wind_arrow")
-    lab = ax.annotate(txt, xy=xy, xycoords="axes fraction", xytext=(length * 0.45 + 4, -6),
-                      textcoords="offset points", fontsize=7, color="teal", va="center", ha="left",
-                      zorder=6)
+    dx = (length * 0.45 + 4) * (-1 if right else 1)
+    lab = ax.annotate(txt, xy=xy, xycoords="axes fraction", xytext=(dx, -6),
+                      textcoords="offset points", fontsize=7, color="teal", va="center",
+                      ha="right" if right else "left",
+                      zorder=6, bbox=dict(facecolor="white", alpha=0.8, edgecolor="none", pad=1.0))
     return ann, lab
 
 
@@ -435,14 +461,15 @@ def plot_topdown(res, fig=None, ax=None):
         _setpoint(ax, m["berth"], "tab:orange", "berth set-point", L)
     if "final" in m:
         _setpoint(ax, m["final"], "C6", "final set-point", L)
-    _wind_arrow(ax, res)
+    corners = _free_corners(res, box)
+    _wind_arrow(ax, res, corner=corners[1])
     ax.set_xlim(box[2], box[3])
     ax.set_ylim(box[0], box[1])
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("E [m]")
     ax.set_ylabel("N [m]")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=7, framealpha=0.9)
+    ax.legend(loc=_CORNERS[corners[0]], fontsize=7, framealpha=0.9)
     ax.set_title("Seen from above (N up, E right)", fontsize=10)
     return ax.figure if fig is None else fig
 
@@ -530,7 +557,7 @@ def resample(res, n):
     return out
 
 
-def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize=(6.0, 5.4), colors=64):
+def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize=(6.0, 5.0), colors=128):
     """Write a GIF of the run seen from above.
 
     The vessel outline moves along the path (uniform time resampling, see
@@ -547,7 +574,8 @@ def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize
     duration_s : float
         Length of the GIF; frames = min(max_frames, fps * duration_s).
     max_frames, dpi, figsize, colors
-        Keep the file small (default <= 150 frames at 100 dpi, one 64-colour palette).
+        Keep the file small (default <= 150 frames at 100 dpi, one palette of <= 255 colours,
+        unchanged pixels transparent).
 
     Returns
     -------
@@ -574,7 +602,7 @@ def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize
     ax = fig.subplots(1, 1)
     box = _view_box(res)
     _draw_quay(ax, tuple(res.loop.walls), box)
-    ax.plot(S["E"], S["N"], color="C0", lw=0.8, alpha=0.25)
+    ax.plot(S["E"], S["N"], color="0.75", lw=0.8)
     m = phys.get("mission", {})
     if "final" in m:
         _setpoint(ax, m["final"], "C6", "final set-point", L)
@@ -583,16 +611,19 @@ def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize
     hull_line, = ax.plot([], [], color="k", lw=1.6, label="vessel", zorder=5)
     hull_fill = ax.fill([0], [0], color="0.3", alpha=0.35, zorder=4)[0]
     ref_pt, = ax.plot([], [], "o", color="k", ms=3, zorder=6)
-    info = ax.text(0.02, 0.98, "", transform=ax.transAxes, ha="left", va="top", fontsize=8,
+    corners = _free_corners(res, box)
+    cx, cy = corners[0]
+    info = ax.text(0.02 + 0.96 * cx, 0.02 + 0.96 * cy, "", transform=ax.transAxes, ha=("left", "right")[cx],
+                   va=("bottom", "top")[cy], fontsize=8,
                    family="monospace", bbox=dict(facecolor="white", alpha=0.85, edgecolor="0.7"), zorder=7)
-    arrow = _wind_arrow(ax, res, xy=(0.12, 0.14))
+    arrow = _wind_arrow(ax, res, corner=corners[2])
     ax.set_xlim(box[2], box[3])
     ax.set_ylim(box[0], box[1])
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("E [m]")
     ax.set_ylabel("N [m]")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=7, framealpha=0.9)
+    ax.legend(loc=_CORNERS[corners[1]], fontsize=7, framealpha=0.9)
     ax.set_title(f"{res.scenario}: " + ("success" if res.success else "failed"), fontsize=10)
 
     t_all = np.asarray(S["t"])
@@ -609,11 +640,7 @@ def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize
         img = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
         return img.convert("RGB")
 
-    for a in dynamic:                      # one palette for all frames (from a frame showing everything)
-        ax.draw_artist(a)
-    palette = grab().quantize(colors=colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
-    frames = []
-    for k in range(nframes):
+    def update(k):
         tk = R["t"][k]
         e, n = _hull_ne(hull, R["N"][k], R["E"][k], R["psi"][k])
         hull_line.set_data(e, n)
@@ -631,7 +658,23 @@ def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize
             if tk < onset and any(a is b for b in (arrow or ())):
                 continue
             ax.draw_artist(a)
-        frames.append(grab().quantize(palette=palette, dither=Image.Dither.NONE))
+
+    update(nframes - 1)                    # one palette for all frames, from the last (fullest) one
+    palette = grab().quantize(colors=min(int(colors), 255), method=Image.Quantize.MEDIANCUT,
+                              dither=Image.Dither.NONE)
+    pal = palette.getpalette()
+    clear = 255                            # palette index kept free: "unchanged since the last frame"
+    frames, prev = [], None
+    for k in range(nframes):
+        update(k)
+        idx = np.asarray(grab().quantize(palette=palette, dither=Image.Dither.NONE))
+        out = idx.copy()
+        if prev is not None:                 # unchanged pixels transparent: tiny frames for LZW
+            out[idx == prev] = clear
+        prev = idx
+        im = Image.fromarray(out)             # "L"; putpalette makes it "P"
+        im.putpalette(pal)
+        frames.append(im)
     frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)),
-                   loop=0, optimize=False, disposal=1)
+                   loop=0, optimize=False, disposal=1, transparency=clear)
     return path

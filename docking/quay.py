@@ -568,6 +568,24 @@ class Quay:
 
     def jump_guard(self, eta, nu, z, tau_ext):
         """max of :meth:`guards` values: the jump set is ``{jump_guard >= 0}``."""
+        if self.model != "fender":
+            # fast path, the common case: every wall free, only arrivals can be due
+            free = True
+            for i in range(self.n_walls):
+                if z[4 * i] > 0.5:
+                    free = False
+                    break
+            if free:
+                N, E, psi = eta[0], eta[1], eta[2]
+                cp, sp = math.cos(psi), math.sin(psi)
+                best = -math.inf
+                for i in range(self.n_walls):
+                    cb, sb, pc, xo, yo = self._geo[i]
+                    p = N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp)
+                    v = (p - z[4 * i + 3]) / self.L_ref - 1e-9
+                    if v > best:
+                        best = v
+                return best
         lam = self._evaluate(eta, nu, z, tau_ext)[6]
         return max(t[0] for t in self._transitions(eta, nu, z, lam))
 

@@ -48,6 +48,10 @@ wind.direction_from  deg, where the wind comes from (default 180 = south)
 wind.onset         s (default 180, thesis 5.2)
 wind.spectrum      none | norsok (default none: the thesis has no gusts)
 wind.seed          int (default 0)
+wind.f_max         highest gust frequency, Hz at full scale (default 0.2: periods
+                   down to 5 s, beyond the vessel's low-frequency response, whose
+                   time constants are 10-77 s full scale; keeps 82 % of the Frøya
+                   variance at U10 = 14.8 m/s); the gust grid is 0.2/f_max s
 control.dp_omega   DP bandwidth, rad/s (default 0.3, ours: docs/thesis-notes.md §7)
 control.dp_zeta    (default 1)
 control.ref_omega  reference-model omega per DOF (N, E, psi), rad/s
@@ -92,10 +96,11 @@ DEFAULTS = {
     "unberthing": {"method": "UNB1", "reset_distance": None, "switch": "SW1", "switch_distance": 0.5,
                    "wind_feedforward": False, "feedforward_accuracy": 1.0,
                    "feedforward_bias": [0.0, 0.0, 0.0], "adaptive_reset": False},
-    "wind": {"speed": 0.0, "direction_from": 180.0, "onset": 180.0, "spectrum": "none", "seed": 0},
+    "wind": {"speed": 0.0, "direction_from": 180.0, "onset": 180.0, "spectrum": "none", "seed": 0,
+             "f_max": 0.2},
     "control": {"dp_omega": 0.3, "dp_zeta": 1.0, "ref_omega": [0.04, 0.04, 0.08], "ref_zeta": 1.0,
                 "observer": False},
-    "sim": {"t_end": 400.0, "rtol": 1e-6, "atol": 1e-8, "max_step": 2.0, "method": "RK45"},
+    "sim": {"t_end": 400.0, "rtol": 1e-5, "atol": 1e-7, "max_step": 2.0, "method": "RK45"},
     "criteria": {"clear_within": 60.0, "max_bounce": 0.15, "max_impact_speed": None,
                  "no_recontact": True, "recontact_clearance": 0.05, "max_final_error": None},
 }
@@ -235,6 +240,7 @@ _CHECKS = {
     "wind.onset": _nonneg("s"),
     "wind.spectrum": lambda k, v: _choice(k, v, ("none", "norsok")),
     "wind.seed": _seed,
+    "wind.f_max": lambda k, v: _num(k, v, 0.0, 5.0, lo_open=True, unit="Hz"),
     "control.dp_omega": _pos("rad/s"),
     "control.dp_zeta": lambda k, v: _num(k, v, 0.0, 10.0, lo_open=True),
     "control.ref_omega": lambda k, v: _vec_or_scalar3(k, v, "rad/s"),

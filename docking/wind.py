@@ -393,20 +393,31 @@ class Wind:
                     return (U, beta)
 
         else:
-            g = self.u_grid.tolist()
+            # C1 cubic Hermite (Catmull-Rom) between grid points: exact at the nodes, with a
+            # continuous derivative, so an adaptive ODE solver is not forced to small steps by a
+            # kink in the forcing at every grid point (linear interpolation's cost). Over one
+            # period its integral equals the trapezoid sum of the nodes (the tangent terms telescope).
+            g = self.u_grid
             n = len(g) - 1
+            gp = np.asarray(g[:n], dtype=float)          # one period (the grid is periodic, g[n] = g[0])
+            m = 0.5 * (np.roll(gp, -1) - np.roll(gp, 1))
+            g1 = np.roll(gp, -1)
+            m1 = np.roll(m, -1)
+            ca = gp.tolist()
+            cb = m.tolist()
+            cc = (3.0 * (g1 - gp) - 2.0 * m - m1).tolist()
+            cd = (2.0 * (gp - g1) + m + m1).tolist()
             inv_dt = 1.0 / (self.params.dt / self.params.sqrt_scale)
 
             def speed_direction(t):
                 if t < onset:
                     return (0.0, beta)
-                s = t * inv_dt
-                i = int(s)
-                fr = s - i
+                x = t * inv_dt
+                i = int(x)
+                fr = x - i
                 if i >= n:
                     i %= n
-                a = g[i]
-                v = a + fr * (g[i + 1] - a)
+                v = ca[i] + fr * (cb[i] + fr * (cc[i] + fr * cd[i]))
                 if ramp and t < t_ramp_end:
                     v *= (t - onset) * inv_ramp
                 return (v, beta)

@@ -285,3 +285,19 @@ class TestValidation:
         q = Q.Quay(Q.thesis_corner(), "rigid", CS3)
         with pytest.raises(ValueError, match="past wall 0"):
             q.initial_state((3.5, 0.0, 0.0))
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.floats(-5, 2.9), e=st.floats(-5, 4.9), psi=st.floats(-4, 4), model=st.sampled_from(["step", "rigid"]),
+       rel=st.floats(0, 1e-3))
+def test_free_fast_path_of_jump_guard_equals_the_full_evaluation(n, e, psi, model, rel):
+    from docking.quay import Quay, thesis_corner
+    from docking.thrusters import preset as thr
+    from docking.vessel import preset as ves
+    q = Quay(thesis_corner(), model, ves("cs3"), thr("cs3"))
+    z = list(q.initial_state((n, e, psi)))
+    z[3] = rel                       # a remembered release point
+    eta, nu, tau = (n, e, psi), (0.01, -0.02, 0.001), (0.5, -0.3, 0.1)
+    lam = q._evaluate(eta, nu, z, tau)[6]
+    full = max(t[0] for t in q._transitions(eta, nu, z, lam))
+    assert q.jump_guard(eta, nu, z, tau) == pytest.approx(full, rel=1e-12, abs=1e-15)

@@ -110,14 +110,22 @@ class TestSpeedDirection:
         V, b = gusty().speed_direction(3.3)
         assert type(V) is float and type(b) is float
 
-    def test_interpolates_linearly_between_grid_points(self):
+    def test_interpolates_by_cubic_hermite_between_grid_points(self):
         w = gusty()
         dt = w.dt_model
         i = 1234
         t0 = w.t_grid[i]
-        assert w.speed_direction(t0)[0] == pytest.approx(w.u_grid[i], rel=1e-12)
+        g = w.u_grid
+        assert w.speed_direction(t0)[0] == pytest.approx(g[i], rel=1e-12)
         mid = w.speed_direction(t0 + 0.5 * dt)[0]
-        assert mid == pytest.approx(0.5 * (w.u_grid[i] + w.u_grid[i + 1]), rel=1e-9)
+        # Catmull-Rom at the midpoint: (g_i + g_i+1)/2 + (g_i - g_i+2 + g_i+1 - g_i-1)/16
+        expected = 0.5 * (g[i] + g[i + 1]) + (g[i] - g[i + 2] + g[i + 1] - g[i - 1]) / 16.0
+        assert mid == pytest.approx(expected, rel=1e-9)
+        # continuous slope across a node (C1): one-sided differences agree
+        h = 1e-6 * dt
+        left = (w.speed_direction(t0)[0] - w.speed_direction(t0 - h)[0]) / h
+        right = (w.speed_direction(t0 + h)[0] - w.speed_direction(t0)[0]) / h
+        assert left == pytest.approx(right, rel=1e-3, abs=1e-6)
 
     def test_periodic_beyond_record(self):
         w = gusty()
