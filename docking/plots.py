@@ -226,7 +226,10 @@ def plot_positions(res, fig=None):
 
     sup = S["sup"]
     axS.step(t, sup, where="post", color="k", lw=1.2, gid="signal:sup")
-    _mark_switches(axS, switches, annotate=True, span=t[-1] - t[0])
+    _mark_switches(axS, switches)
+    for ts, a, b in switches:                   # "a->b" in the empty corner right of each step
+        axS.annotate(f"{a}\u2192{b}", xy=(ts, 0.5 * (a + b)), xytext=(2, 0), textcoords="offset points",
+                     ha="left", va="center", fontsize=7, color="0.3")
     _wind_onset_line(axS, res, annotate=True)
     top = 4 if _method(res) == "UNB2" else 3
     axS.set_ylim(0.5, top + 0.5)
