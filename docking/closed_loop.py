@@ -44,7 +44,7 @@ from .wind import CS3_WINDAGE, Wind, WindParams
 __all__ = ["Plant", "ClosedLoop", "build", "PLANT_BASE", "PLANT_OUTPUT"]
 
 PLANT_BASE = ("N", "E", "psi", "u_b", "v_b", "r_b", "tau_X", "tau_Y", "tau_N", "t")
-PLANT_OUTPUT = ("N", "E", "psi", "u_b", "v_b", "r_b", "t", "Xw", "Yw", "Nw")
+PLANT_OUTPUT = ("N", "E", "psi", "u_b", "v_b", "r_b", "t", "Xw", "Yw", "Nw", "tau_X", "tau_Y", "tau_N")
 
 #: Froude scale of each vessel preset relative to full size (thesis appendix B: CS3 is 1:30;
 #: Skjetne et al. 2004: Cybership II is 1:70).
@@ -122,7 +122,7 @@ class Plant:
     def output(self, x):
         xl = x.tolist()
         w = self.wind_body(xl)
-        return np.array(xl[0:6] + [xl[9], w[0], w[1], w[2]])
+        return np.array(xl[0:6] + [xl[9], w[0], w[1], w[2], xl[6], xl[7], xl[8]])
 
     def contact_guard(self, x):
         xl = x.tolist()
@@ -323,15 +323,18 @@ def build(config):
     pose = (s["pose"][0], s["pose"][1], deg(s["pose"][2]))
     vel = (s["velocity"][0], s["velocity"][1], deg(s["velocity"][2]))
     subsystems = [plant.subsystem(), ctrl_sub]
-    connections = {"plant.u": "ctrl.y", "ctrl.u": "plant.y"}
+    connections = {"plant.u": "ctrl.y"}
     init = {"plant": plant.initial_state(pose, vel), "ctrl": ctrl.initial_state(pose)}
     if c["observer"]:
         from .estimation import observer_subsystems
         extra, conn, x_extra = observer_subsystems(vessel, lam, pose, vel, seed=w["seed"],
-                                                   duration=phys["sim"]["t_end"] * 1.05)
+                                                   duration=phys["sim"]["t_end"] * 1.05,
+                                                   model_scale=PRESET_SCALE[preset])
         subsystems.extend(extra)
         connections.update(conn)
         init.update(x_extra)
+    else:
+        connections["ctrl.u"] = "plant.y[0:10]"
     system = connect(subsystems, connections, name=f"docking[{config['name']}]")
     x0 = system.initial_state(**init)
     return ClosedLoop(config, phys, system, x0, plant, ctrl, walls, vessel)

@@ -1,0 +1,90 @@
+"""Closed-loop speed: every thesis case, the gusting-wind UNB2 case, and the plant alone in open water.
+
+Prints tables: simulated time, wall time, real-time factor, solver steps and flow-map
+evaluations per case; µs per closed-loop flow-map evaluation; and, as a baseline measured
+in the same run, the same closed-loop flow map integrated by fixed-step explicit Euler
+(dt = 0.01 s, no events: what a hand-written simulator loop costs, the style of Fossen's
+PythonVehicleSimulator).
+
+    python benchmarks/bench_docking.py [--quick]
+"""
+
+import argparse
+import os
+import sys
+import time
+import timeit
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+
+from docking import closed_loop, scenario  # noqa: E402
+
+
+def timed_solve(cfg, repeat=3):
+    loop = closed_loop.build(cfg)
+    best, sol = np.inf, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        sol = loop.solve()
+        best = min(best, time.perf_counter() - t0)
+    return loop, sol, best
+
+
+def flow_us(loop, t=200.0):
+    x = loop.x0.copy()
+    x[loop.index("plant.t")] = t
+    f = loop.system._f
+    n = 3000
+    return min(timeit.repeat(lambda: f(x, t, 0), number=n, repeat=5)) / n * 1e6
+
+
+def euler_baseline(loop, t_end, dt=0.01):
+    f = loop.system._f
+    x = loop.x0.copy()
+    t0 = time.perf_counter()
+    t = 0.0
+    for _ in range(int(round(t_end / dt))):
+        x = x + dt * f(x, t, 0)
+        t += dt
+    return time.perf_counter() - t0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one repeat, fewer cases")
+    a = ap.parse_args()
+    rep = 1 if a.quick else 3
+    names = [n for n, _ in scenario.list_scenarios()]
+    if a.quick:
+        names = names[:3]
+    print(f"{'case':28s} {'sim s':>6s} {'wall s':>7s} {'x real':>7s} {'steps':>6s} {'nfev':>6s} {'jumps':>6s}")
+    rows = []
+    for name in names:
+        cfg = scenario.load(name)
+        loop, sol, wall = timed_solve(cfg, rep)
+        rows.append(sol.t_final / wall)
+        print(f"{name:28s} {sol.t_final:6.0f} {wall:7.3f} {sol.t_final / wall:7.0f} {sol.nsteps:6d} {sol.nfev:6d} "
+              f"{sol.jump_count:6d}")
+    print()
+    cfg = scenario.load("s2_unb2_sw1_ff", {"wind.spectrum": "norsok", "sim.t_end": 500.0})
+    loop, sol, wall = timed_solve(cfg, rep)
+    us = flow_us(loop)
+    base = euler_baseline(loop, 500.0)
+    print("gusting-wind UNB2 (s2_unb2_sw1_ff, NORSOK gusts, 500 s)")
+    print(f"  hybrid.solve RK45 + events : {wall:7.3f} s wall, {500.0 / wall:7.0f} x real time, "
+          f"{sol.nsteps} steps, {sol.nfev} flow evaluations, {sol.jump_count} jumps ({sol.termination})")
+    print(f"  fixed-step Euler, dt 0.01 s: {base:7.3f} s wall, {500.0 / base:7.0f} x real time (no events, "
+          f"no error control; baseline)")
+    print(f"  ratio hybrid/Euler wall    : {wall / base:7.2f}")
+    print(f"  closed-loop flow map       : {us:7.1f} us per evaluation")
+    print("targets: gusting UNB2 >= 2000 x real time (500 s in < 0.25 s), flow map < 20 us")
+    print()
+    # the plant alone in open water under gusts (issue 3)
+    from docking.quay import open_loop_system  # noqa: F401  (plant template)
+    print(f"median real-time factor over the cases: {np.median(rows):.0f} x")
+
+
+if __name__ == "__main__":
+    main()

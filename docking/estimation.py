@@ -1,0 +1,70 @@
+"""Sensor and observer subsystems for running the controller on estimates (``control.observer``).
+
+``sensor``
+    position and heading sampled every ``T_s`` with seeded white noise (a timer
+    jump; :class:`docking.observer.Sensor`). Input: the true pose from the
+    plant. Output: the held measurement.
+``observer``
+    the nonlinear passive observer of Fossen & Strand (1999)
+    (:func:`docking.observer.observer_derivative`), gains from
+    :meth:`docking.observer.ObserverParams.for_vessel`. Inputs: the held
+    measurement and the produced thrust. Output: estimated pose and velocity,
+    which replace the true ones at the controller's input.
+
+Measurement defaults (:class:`docking.observer.MeasurementParams`) are for the 1:30
+model; a Froude-scaled scenario scales them: sample period x sqrt(lambda),
+position noise x lambda.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hybrid.composite import HybridSubsystem
+from hybrid.sets import Sublevel
+
+from .observer import (OBSERVER_STATE, SENSOR_STATE, MeasurementParams, ObserverParams, Sensor,
+                       initial_estimate, observer_derivative)
+
+__all__ = ["observer_subsystems"]
+
+
+def observer_subsystems(vessel, lam, pose, velocity, *, seed=0, duration=1000.0, model_scale=30.0):
+    """``(subsystems, connections, initial states)`` adding a sensor and an observer to the loop."""
+    base = MeasurementParams()
+    mp = MeasurementParams(sample_period=base.sample_period * math.sqrt(lam),
+                           noise_std=(base.noise_std[0] * lam, base.noise_std[1] * lam, base.noise_std[2]),
+                           seed=seed, duration=duration)
+    sensor = Sensor(mp)
+    op = ObserverParams.for_vessel(vessel.M, vessel.D, mass=vessel.mass, L=vessel.L_pp,
+                                   scale=max(1.0, model_scale / lam))
+
+    def s_flow(x, u):
+        return np.array(sensor.flow(x))
+
+    def s_jump(x, u):
+        return np.array(sensor.jump(x.tolist(), u.tolist()))
+
+    sens = HybridSubsystem(s_flow, s_jump, flow_set=Sublevel(lambda x: sensor.flow_guard(x), name="sample wait"),
+                           jump_set=Sublevel(lambda x: sensor.jump_guard(x), name="sample due"),
+                           output=lambda x: x[2:5], state_dim=5, input_dim=3, output_dim=3,
+                           state_names=SENSOR_STATE, input_names=("N_true", "E_true", "psi_true"),
+                           output_names=("y_N", "y_E", "y_psi"), name="sensor")
+
+    def o_flow(x, u):
+        ul = u.tolist()
+        return np.array(observer_derivative(x.tolist(), ul[0:3], ul[3:6], op))
+
+    def o_out(x):
+        return x[[6, 7, 8, 12, 13, 14]]
+
+    obs = HybridSubsystem(o_flow, None, output=o_out, state_dim=15, input_dim=6, output_dim=6,
+                          state_names=OBSERVER_STATE, input_names=("m_N", "m_E", "m_psi", "t_X", "t_Y", "t_N"),
+                          output_names=("N_hat", "E_hat", "psi_hat", "u_hat", "v_hat", "r_hat"), name="observer")
+    conn = {"sensor.u": "plant.y[0:3]", "observer.u[0:3]": "sensor.y", "observer.u[3:6]": "plant.y[10:13]",
+            "ctrl.u[0:6]": "observer.y", "ctrl.u[6:10]": "plant.y[6:10]"}
+    x_sensor = np.array(sensor.initial_state(pose))
+    x_obs = np.array(initial_estimate(x_sensor[2:5].tolist(), velocity))
+    return [sens, obs], conn, {"sensor": x_sensor, "observer": x_obs}
