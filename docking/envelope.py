@@ -27,7 +27,6 @@ import argparse
 import csv
 import io
 import math
-import os
 import sys
 import time
 from collections import Counter
@@ -664,7 +663,8 @@ def _speed(v):
 
 def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unberthing", speeds=(0.0, 6.0),
              tol=0.1, seeds=None, db="envelope.db", workers=None, scheduler=None, dask_local=None, *,
-             quantile=0.95, fixed=None, check_below=1, run_fn=None, progress=False, quasi=True):
+             quantile=0.95, fixed=None, check_below=1, run_fn=None, progress=False, quasi=True,
+             validate=None):
     """Capability envelope by direction-parallel bisection on ``wind.speed``.
 
     Parameters
@@ -697,6 +697,9 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
         result; a failure there is reported in ``row.violations`` (the result is not changed).
     run_fn : callable, optional
         Run function (signature of :func:`docking.api.run_json`); for tests and benchmarks.
+    validate : bool, optional
+        Check every method's overrides with the scenario loader before anything runs
+        (a bad key raises ConfigError naming it). Default: only with the default run function.
     quasi : bool
         Also compute the quasi-static envelope (:func:`quasi_static`).
 
@@ -724,13 +727,16 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
     defaults, forced = operation_overrides(op, base)
     fixed = dict(fixed or {})
     from .scenario import load
+    if validate is None:
+        validate = run_fn is None
     per_method = {}
     for m in meths:
         ov = {**defaults, **fixed, **m.overrides, **forced}
-        try:
-            load(base, ov)                      # bad keys/values fail here, once
-        except ConfigError as exc:
-            raise ConfigError(f"methods[{m.label}].{exc.field}", exc.problem) from None
+        if validate:
+            try:
+                load(base, ov)                      # bad keys/values fail here, once
+            except ConfigError as exc:
+                raise ConfigError(f"methods[{m.label}].{exc.field}", exc.problem) from None
         per_method[m.label] = ov
 
     def tasks_at(label, d, v):

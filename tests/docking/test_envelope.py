@@ -165,7 +165,7 @@ def test_bad_method_specs_raise_config_error_naming_the_field(spec, field):
 
 
 def test_bad_arguments(tmp_path):
-    kw = dict(db=tmp_path / "e.db", workers=0, run_fn=fake_run, quasi=False)
+    kw = dict(db=tmp_path / "e.db", workers=0, run_fn=fake_run, quasi=False, validate=True)
     with pytest.raises(ConfigError, match="methods\\[1\\]"):
         envelope(BASE, [0], "UNB1:0.5,UNB2:SWX", **kw)
     with pytest.raises(ConfigError, match="speeds"):
