@@ -81,9 +81,26 @@ def main():
     print(f"  closed-loop flow map       : {us:7.1f} us per evaluation")
     print("targets: gusting UNB2 >= 2000 x real time (500 s in < 0.25 s), flow map < 20 us")
     print()
-    # the plant alone in open water under gusts (issue 3)
-    from docking.quay import open_loop_system  # noqa: F401  (plant template)
-    print(f"median real-time factor over the cases: {np.median(rows):.0f} x")
+    # the plant alone in open water under gusts (issue 3): vessel + thrusters + quay + NORSOK wind
+    import hybrid
+    from hybrid.sets import Sublevel
+    cfg = scenario.load("s2_unb2_sw1", {"wind.spectrum": "norsok", "wind.onset": 0.0, "sim.t_end": 500.0})
+    plant = closed_loop.build(cfg).plant
+    zero = np.zeros(3)
+    H = hybrid.HybridSystem(lambda x: plant.flow(x, zero), lambda x: plant.jump(x, zero),
+                            jump_set=Sublevel(plant.contact_guard))
+    x0 = plant.initial_state((0.0, 0.0, 0.0))
+    best = np.inf
+    for _ in range(rep):
+        t0 = time.perf_counter()
+        sol = hybrid.solve(H, x0, (0.0, 500.0), rtol=1e-5, atol=1e-7, max_step=2.0)
+        best = min(best, time.perf_counter() - t0)
+    xs = x0.copy(); xs[9] = 100.0
+    us_plant = min(timeit.repeat(lambda: plant.flow(xs, zero), number=3000, repeat=5)) / 3000 * 1e6
+    print("open-water plant, gusting wind (NORSOK, U10 2.7 m/s from 180 deg), 500 s")
+    print(f"  {best:7.3f} s wall, {500.0 / best:7.0f} x real time, {sol.nsteps} steps; "
+          f"plant flow map {us_plant:.1f} us per evaluation (target < 10 us)")
+    print(f"median real-time factor over the thesis cases: {np.median(rows):.0f} x")
 
 
 if __name__ == "__main__":

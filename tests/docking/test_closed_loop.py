@@ -35,7 +35,8 @@ def rotated(raw, theta_deg, shift=(0.0, 0.0)):
     p = out["start"].get("pose", base["start"]["pose"])
     out["start"]["pose"] = pt(p[0], p[1]) + [p[2] + theta_deg]
     out["wind"] = dict(raw.get("wind", {}))
-    out["wind"]["direction_from"] = out["wind"].get("direction_from", base["wind"]["direction_from"]) + theta_deg
+    d = out["wind"].get("direction_from", base["wind"]["direction_from"]) + theta_deg
+    out["wind"]["direction_from"] = (d + 180.0) % 360.0 - 180.0
     return out
 
 
@@ -56,7 +57,9 @@ def assert_same_metrics(a, b, time_scale=1.0, length_scale=1.0, rel=2e-3):
         va, vb = a.metrics[k], b.metrics[k]
         assert (va is None) == (vb is None), k
         if va is not None:
-            assert vb == pytest.approx(va * scale[k], rel=rel, abs=1e-3 * scale[k]), k
+            # the utilisation is a maximum over samples, which differ between the two runs
+            r = max(rel, 1e-2) if k == "max_thrust_utilisation" else rel
+            assert vb == pytest.approx(va * scale[k], rel=r, abs=1e-3 * scale[k]), k
     assert a.success == b.success
     assert [m["sup"] for m in a.modes] == [m["sup"] for m in b.modes]
 
