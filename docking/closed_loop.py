@@ -80,6 +80,10 @@ class Plant:
         from .wind import wind_load
         self._wind_load = wind_load
         self._wkey, self._wval = None, (0.0, 0.0, 0.0)
+        self._vd = quay.vd
+        self._free_fast = quay.model != "fender"
+        self._mode_idx = tuple(4 * i for i in range(quay.n_walls))
+        self._zero_z = (0.0,) * quay.n_z
 
     def initial_state(self, pose, velocity=(0.0, 0.0, 0.0), t0=0.0):
         z = self.quay.initial_state(pose)
@@ -102,20 +106,23 @@ class Plant:
         xl = x.tolist()
         ul = u.tolist()
         ext, _ = self._ext(xl)
-        nu_dot, _, zdot = self.quay.flow(xl[0:3], xl[3:6], xl[10:], ext)
+        z = xl[10:]
         psi, uu, vv, rr = xl[2], xl[3], xl[4], xl[5]
+        if self._free_fast and not any(z[k] > 0.5 for k in self._mode_idx):
+            # every wall free (step/rigid): no contact force, the contact states rest
+            nu_dot = self._vd.accel(uu, vv, rr, ext[0], ext[1], ext[2])
+            zdot = self._zero_z
+        else:
+            nu_dot, _, zdot = self.quay.flow(xl[0:3], xl[3:6], z, ext)
         c, s = math.cos(psi), math.sin(psi)
         tm, itc = self._tmax, self._itc
-        out = [c * uu - s * vv, s * uu + c * vv, rr, nu_dot[0], nu_dot[1], nu_dot[2]]
-        for k in range(3):
-            cmd = ul[k]
-            lim = tm[k]
-            if cmd > lim:
-                cmd = lim
-            elif cmd < -lim:
-                cmd = -lim
-            out.append((cmd - xl[6 + k]) * itc[k])
-        out.append(1.0)
+        c0, c1, c2 = ul[0], ul[1], ul[2]
+        l0, l1, l2 = tm
+        c0 = l0 if c0 > l0 else (-l0 if c0 < -l0 else c0)
+        c1 = l1 if c1 > l1 else (-l1 if c1 < -l1 else c1)
+        c2 = l2 if c2 > l2 else (-l2 if c2 < -l2 else c2)
+        out = [c * uu - s * vv, s * uu + c * vv, rr, nu_dot[0], nu_dot[1], nu_dot[2],
+               (c0 - xl[6]) * itc[0], (c1 - xl[7]) * itc[1], (c2 - xl[8]) * itc[2], 1.0]
         out.extend(zdot)
         return np.array(out)
 

@@ -70,6 +70,8 @@ CTRL_STATE = ("Nd", "Ed", "psid", "Nd_dot", "Ed_dot", "psid_dot", "Nd_ddot", "Ed
 CTRL_INPUT = ("N", "E", "psi", "u_b", "v_b", "r_b", "t", "Xw", "Yw", "Nw")
 
 _I_SUP, _I_TM, _I_F, _I_WB, _I_R = 12, 13, 14, 17, 20
+_ZERO3 = (0.0, 0.0, 0.0)
+_TAIL = (0.0, 1.0) + (0.0,) * 9
 
 
 class DockingController:
@@ -169,16 +171,11 @@ class DockingController:
     def flow(self, x, u):
         xl, ul = x.tolist(), u.tolist()
         d = list(reference_rhs(self.reference, xl[_I_R:_I_R + 3], xl))
-        sup = int(round(xl[_I_SUP]))
-        if self._dp_active(sup):
-            d.append(ul[0] - xl[0])
-            d.append(ul[1] - xl[1])
-            d.append((ul[2] - xl[2] + math.pi) % (2 * math.pi) - math.pi)
+        if self._dp_active(int(round(xl[_I_SUP]))):
+            d += (ul[0] - xl[0], ul[1] - xl[1], (ul[2] - xl[2] + math.pi) % (2 * math.pi) - math.pi)
         else:
-            d.extend((0.0, 0.0, 0.0))
-        d.append(0.0)      # sup
-        d.append(1.0)      # time in mode
-        d.extend((0.0,) * 9)
+            d += _ZERO3
+        d += _TAIL          # sup' = 0, time in mode' = 1, memories' = 0
         return np.array(d)
 
     # -- supervisor ------------------------------------------------------------------------
