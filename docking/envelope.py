@@ -873,15 +873,18 @@ def plot_envelope(result, path=None, *, title=None, rmax=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(8.6, 7.6))
-    ax = fig.add_subplot(111, projection="polar")
+    fig = plt.figure(figsize=(11.0, 8.2))
+    ax = fig.add_axes([0.05, 0.16, 0.6, 0.74], projection="polar")
     ax.set_theta_zero_location("N")
     ax.set_theta_direction(-1)
     hi = result.speeds[1]
-    rmax = rmax or hi * 1.08
+    qs_all = [r.quasi_static for r in result.rows if r.quasi_static is not None]
+    if rmax is None:
+        rmax = 1.05 * min(max([hi] + qs_all), 1.5 * hi)
     dirs = np.array(result.directions + [result.directions[0] + 360.0])
     th = np.radians(dirs)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    markers = "osD^vP*Xh"
     # quay: the walls' into-quay normals beta_i; the quay occupies the bearings between them
     try:
         betas = sorted(b % 360.0 for b in _quay_sectors(result.base))
@@ -897,41 +900,46 @@ def plot_envelope(result, path=None, *, title=None, rmax=None):
         for b in (a0, a1):
             ax.plot([math.radians(b)] * 2, [0, rmax], color="0.3", lw=3.5, solid_capstyle="butt", zorder=1)
         mid = math.radians(0.5 * (a0 + a1))
-        ax.text(mid, 0.55 * rmax, "QUAY\n(wind from here\nblows off the quay)", ha="center", va="center",
-                fontsize=8, color="0.35", zorder=1)
-        ax.text(mid + math.pi, 0.93 * rmax, "open water: wind from here\nblows onto the quay", ha="center",
-                va="center", fontsize=8, color="0.35", zorder=1)
+        ax.text(mid, 0.8 * rmax, "QUAY", ha="center", va="center", fontsize=11, color="0.35", zorder=1,
+                fontweight="bold")
+    n = len(result.methods)
     for i, m in enumerate(result.methods):
         c = colors[i % len(colors)]
+        mk = markers[i % len(markers)]
+        lw = 1.2 + 1.6 * (n - 1 - i) / max(1, n - 1)        # first method widest: overlaps stay visible
         rs = [result.row(m, d) for d in result.directions]
         v = np.array([r.speed if r.speed is not None else 0.0 for r in rs] + [0.0])
         v[-1] = v[0]
-        ax.plot(th, v, "-", color=c, lw=2.0, marker="o", ms=3.5, label=f"{m} (time domain)", zorder=3)
-        above = [k for k, r in enumerate(rs) if r.status == "above_range"]
-        if above:
-            ax.plot(th[above], v[above], "^", color=c, ms=6, zorder=4)
+        ax.plot(th, v, "-", color=c, lw=lw, marker=mk, ms=3.0 + 0.6 * (n - i), label=f"{m}", zorder=3 + i,
+                alpha=0.9)
         if rs[0].quasi_static is not None:
             q = np.array([min(r.quasi_static, rmax) for r in rs] + [0.0])
             q[-1] = q[0]
-            ax.plot(th, q, "--", color=c, lw=1.2, alpha=0.8, label=f"{m} (quasi-static)", zorder=2)
+            ax.plot(th, q, ":", color=c, lw=1.3, alpha=0.9, zorder=2)
         bad = [(math.radians(r.direction_from), vv) for r in rs for (vv, _f, _c) in r.violations]
         if bad:
-            ax.plot([b[0] for b in bad], [b[1] for b in bad], "x", color=c, ms=8, mew=2, zorder=5)
+            ax.plot([b[0] for b in bad], [b[1] for b in bad], "x", color=c, ms=9, mew=2.2, zorder=20)
+    ax.plot([], [], "-", color="0.3", label="time domain (solid)")
+    ax.plot([], [], ":", color="0.3", label="quasi-static (dotted)")
+    ax.plot([], [], "x", color="0.3", mew=2, label="monotonicity violation")
+    if any(r.status == "above_range" for r in result.rows):
+        ax.plot(np.radians(np.linspace(0, 360, 200)), np.full(200, hi), "-", color="0.6", lw=0.8, zorder=1)
+        ax.plot([], [], "-", color="0.6", lw=0.8, label=f"top of the range, {hi:g} m/s (succeeds there)")
     ax.set_rlim(0, rmax)
-    ax.set_rlabel_position(202.5)
+    ax.set_rlabel_position(112.5)
     ax.set_thetagrids(range(0, 360, 30))
-    gust = f", >= {result.quantile:.0%} of {len(result.seeds)} gust seeds" if result.seeds else ", mean wind"
-    ax.set_title(title or (f"{result.operation.capitalize()} envelope, {result.base}: largest U10 (m/s, scenario "
-                           f"scale; x{result.full_scale_factor:.3g} full scale){gust}\n"
-                           f"angle = where the wind comes from (north up); ^ = succeeds at the top of the "
-                           f"range, x = monotonicity violation"), fontsize=9)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7.5, frameon=False)
-    notes = []
+    gust = f"at least {result.quantile:.0%} of {len(result.seeds)} gust seeds" if result.seeds else "mean wind"
+    fig.suptitle(title or (f"{result.operation.capitalize()} envelope of {result.base}, {gust}: largest U10 "
+                           f"that succeeds"), fontsize=11)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.08, 1.02), fontsize=8.5, frameon=False)
+    notes = [f"radius: U10, m/s at scenario scale (x {result.full_scale_factor:.3g} = full scale); angle: where "
+             f"the wind comes FROM, north up, clockwise",
+             "grey: the quay (wind from there blows the vessel off it); opposite: open water (blows it onto the quay)",
+             "quasi-static beyond the plot drawn on the rim"]
     for a, f, b, s, w, wa, wf in result.comparisons():
-        notes.append(f"{a} vs {f}: better in {b}, same in {s}, worse in {w} dirs; worst {wa:.2f} vs {wf:.2f}")
-    if notes:
-        fig.text(0.02, 0.02, "\n".join(notes), fontsize=7.5)
-    fig.tight_layout()
+        notes.append(f"{a} vs {f}: better in {b}, same in {s}, worse in {w} of {len(result.directions)} "
+                     f"directions (tol {result.tol:g}); worst direction {wa:.2f} vs {wf:.2f} m/s")
+    fig.text(0.01, 0.01, "\n".join(notes), fontsize=8)
     if path is not None:
         fig.savefig(path, dpi=110)
         plt.close(fig)
