@@ -45,7 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from docking.errors import ConfigError, check_choice, check_nonnegative, check_positive
+from docking.errors import (ConfigError, check_choice, check_finite, check_matrix3, check_nonnegative,
+                            check_positive, check_triple)
 
 __all__ = [
     "DEFAULT_DP_OMEGA_N",
@@ -94,17 +95,7 @@ def wrap_angle(a):
 # ---------------------------------------------------------------------------
 
 def _matrix3(field, m):
-    try:
-        rows = [tuple(float(v) for v in row) for row in m]
-    except (TypeError, ValueError):
-        raise ConfigError(field, f"must be a 3x3 matrix of numbers, got {m!r}") from None
-    if len(rows) != 3 or any(len(r) != 3 for r in rows):
-        raise ConfigError(field, "must be a 3x3 matrix")
-    for i, r in enumerate(rows):
-        for j, v in enumerate(r):
-            if not math.isfinite(v):
-                raise ConfigError(f"{field}[{i}][{j}]", f"must be finite, got {v!r}")
-    return tuple(rows)
+    return tuple(tuple(row) for row in check_matrix3(field, m).tolist())
 
 
 def _mv(m, x0, x1, x2):
@@ -217,15 +208,7 @@ def dp_gains(M, D, omega_n=DEFAULT_DP_OMEGA_N, zeta=DEFAULT_DP_ZETA, method="fos
 
 
 def _broadcast3(field, value, check, unit):
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = (value, value, value)
-    try:
-        items = tuple(value)
-    except TypeError:
-        raise ConfigError(field, f"must be a number or 3 numbers, got {value!r}") from None
-    if len(items) != 3:
-        raise ConfigError(field, f"must have 3 entries (surge, sway, yaw), got {len(items)}")
-    return tuple(check(f"{field}[{i}]", v, unit) for i, v in enumerate(items))
+    return check_triple(field, value, check, unit=unit)
 
 
 def integrator_derivative(eta, eta_d, dp_enabled):
@@ -566,14 +549,8 @@ class WindFeedforwardParams:
         object.__setattr__(
             self, "accuracy", check_nonnegative("unberthing.feedforward_accuracy", self.accuracy)
         )
-        b = _broadcast3("unberthing.feedforward_bias", self.bias, _finite, "N")
+        b = _broadcast3("unberthing.feedforward_bias", self.bias, check_finite, "N")
         object.__setattr__(self, "bias", b)
-
-
-def _finite(field, value, unit=""):
-    from docking.errors import _as_float
-
-    return _as_float(field, value)
 
 
 def wind_load_estimate(true_load_body, psi, params):

@@ -59,7 +59,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from docking.errors import ConfigError, check_positive, check_range
+from docking.errors import ConfigError, check_matrix3, check_positive, check_range
 
 __all__ = [
     "SENSOR_STATE",
@@ -210,15 +210,7 @@ class Sensor:
 
 
 def _mat3(field_name, value, unit):
-    try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(field_name, f"must be a 3x3 matrix [{unit}], got {value!r}") from None
-    if a.shape != (3, 3):
-        raise ConfigError(field_name, f"must be a 3x3 matrix [{unit}], got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ConfigError(field_name, "must be finite")
-    return a
+    return check_matrix3(field_name, value, unit)
 
 
 @dataclass(frozen=True)

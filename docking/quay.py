@@ -96,7 +96,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from .errors import ConfigError, check_choice, check_nonnegative, check_positive, check_range
+from .errors import ConfigError, check_choice, check_finite, check_nonnegative, check_positive, check_range
 from .thrusters import ThrusterParams
 from .vessel import G as GRAVITY
 from .vessel import VesselDynamics, VesselParams
@@ -115,16 +115,7 @@ Z_PER_WALL = 4
 FENDER_DESIGN = {"L_pp": 59.13, "speed": 0.3, "deflection": 0.5, "damping_ratio": 0.2}
 
 
-def _finite(field, value):
-    if isinstance(value, bool):
-        raise ConfigError(field, f"must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(field, f"must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ConfigError(field, f"must be finite, got {value!r}")
-    return v
+_finite = check_finite
 
 
 @dataclasses.dataclass(frozen=True)

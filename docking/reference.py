@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from docking.errors import ConfigError, check_positive, check_range
+from docking.errors import ConfigError, check_positive, check_range, check_triple
 
 __all__ = [
     "DEFAULT_OMEGA_N",
@@ -78,15 +78,7 @@ def wrap_angle(a):
 
 def _triple(field_name, value, check, **kw):
     """Broadcast a scalar to 3 DOFs and check each entry."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        value = (value, value, value)
-    try:
-        items = tuple(value)
-    except TypeError:
-        raise ConfigError(field_name, f"must be a number or 3 numbers (N, E, psi), got {value!r}") from None
-    if len(items) != 3:
-        raise ConfigError(field_name, f"must have 3 entries (N, E, psi), got {len(items)}")
-    return tuple(check(f"{field_name}[{i}]", v, **kw) for i, v in enumerate(items))
+    return check_triple(field_name, value, check, dofs="N, E, psi", **kw)
 
 
 @dataclass(frozen=True)

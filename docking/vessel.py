@@ -95,7 +95,7 @@ from typing import Mapping, Optional
 
 import numpy as np
 
-from .errors import ConfigError, check_choice, check_positive
+from .errors import ConfigError, check_choice, check_matrix3, check_positive
 
 __all__ = [
     "G",
@@ -171,16 +171,7 @@ class NonlinearDamping:
 
 
 def _matrix(field, value):
-    try:
-        a = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(field, f"must be a 3x3 matrix of numbers, got {value!r}") from None
-    if a.shape != (3, 3):
-        raise ConfigError(field, f"must be a 3x3 matrix, got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ConfigError(field, "must be finite")
-    a.setflags(write=False)
-    return a
+    return check_matrix3(field, value)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
