@@ -238,19 +238,44 @@ def Superlevel(h, name=None):
 
 
 class _Combination(Set):
-    _reduce = None   # max or min
+    """Intersection or union: a reduction (max or min) of the parts' guards.
+
+    ``_absorbing`` is the constant that makes the whole set constant (``False``,
+    nowhere, for an intersection; ``True``, everywhere, for a union); the other
+    constant is the identity and drops out.
+    """
+
+    _reduce = None      # max or min
     _symbol = "?"
+    _absorbing = None   # the constant value (True/False) that absorbs the combination
+    _complement = None  # the class of the De Morgan dual
+
+    def __new__(cls, *parts):
+        parts = [as_set(p) for p in parts]
+        if any(p.constant is cls._absorbing for p in parts):
+            return everywhere if cls._absorbing else nowhere
+        parts = [p for p in parts if p.constant is None]
+        if not parts:
+            return nowhere if cls._absorbing else everywhere
+        if len(parts) == 1:
+            return parts[0]
+        return super().__new__(cls)
 
     def __init__(self, *parts):
         flat = []
         for p in parts:
             p = as_set(p)
-            if isinstance(p, type(self)):
-                flat.extend(p.parts)
-            else:
-                flat.append(p)
+            if p.constant is not None:
+                continue                      # the identity element (absorbing ones never get here)
+            flat.extend(p.parts if isinstance(p, type(self)) else (p,))
         self.parts = tuple(flat)
-        self._guard = self._build_guard()
+        reduce = type(self)._reduce
+        gs = tuple(p.guard() for p in self.parts)
+        if len(gs) == 2:
+            a, b = gs
+            self._guard = lambda x, t, j: reduce(a(x, t, j), b(x, t, j))
+        else:
+            self._guard = lambda x, t, j: reduce([g(x, t, j) for g in gs])
 
     def atoms(self):
         out = []
@@ -261,6 +286,12 @@ class _Combination(Set):
     def guard(self):
         return self._guard
 
+    def _combine(self, it):
+        return type(self)._reduce([p._combine(it) for p in self.parts])
+
+    def __invert__(self):
+        return self._complement(*[~p for p in self.parts])
+
     def __repr__(self):
         return "(" + f" {self._symbol} ".join(repr(p) for p in self.parts) + ")"
 
@@ -269,69 +300,20 @@ class Intersection(_Combination):
     """``A & B & ...``; guard ``max(h_A, h_B, ...)``."""
 
     _symbol = "&"
-
-    def __new__(cls, *parts):
-        parts = [as_set(p) for p in parts]
-        if any(p.constant is False for p in parts):
-            return nowhere
-        parts = [p for p in parts if p.constant is not True]
-        if not parts:
-            return everywhere
-        if len(parts) == 1:
-            return parts[0]
-        obj = super().__new__(cls)
-        return obj
-
-    def __init__(self, *parts):
-        parts = [as_set(p) for p in parts if as_set(p).constant is not True]
-        super().__init__(*parts)
-
-    def _combine(self, it):
-        return max([p._combine(it) for p in self.parts])
-
-    def _build_guard(self):
-        gs = tuple(p.guard() for p in self.parts)
-        if len(gs) == 2:
-            a, b = gs
-            return lambda x, t, j: max(a(x, t, j), b(x, t, j))
-        return lambda x, t, j: max([g(x, t, j) for g in gs])
-
-    def __invert__(self):
-        return Union(*[~p for p in self.parts])
+    _reduce = max
+    _absorbing = False
 
 
 class Union(_Combination):
     """``A | B | ...``; guard ``min(h_A, h_B, ...)``."""
 
     _symbol = "|"
+    _reduce = min
+    _absorbing = True
 
-    def __new__(cls, *parts):
-        parts = [as_set(p) for p in parts]
-        if any(p.constant is True for p in parts):
-            return everywhere
-        parts = [p for p in parts if p.constant is not False]
-        if not parts:
-            return nowhere
-        if len(parts) == 1:
-            return parts[0]
-        return super().__new__(cls)
 
-    def __init__(self, *parts):
-        parts = [as_set(p) for p in parts if as_set(p).constant is not False]
-        super().__init__(*parts)
-
-    def _combine(self, it):
-        return min([p._combine(it) for p in self.parts])
-
-    def _build_guard(self):
-        gs = tuple(p.guard() for p in self.parts)
-        if len(gs) == 2:
-            a, b = gs
-            return lambda x, t, j: min(a(x, t, j), b(x, t, j))
-        return lambda x, t, j: min([g(x, t, j) for g in gs])
-
-    def __invert__(self):
-        return Intersection(*[~p for p in self.parts])
+Intersection._complement = Union
+Union._complement = Intersection
 
 
 def as_set(obj, what="set"):
