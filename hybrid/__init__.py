@@ -12,7 +12,7 @@
 [1.0, 2.0, 3.0]
 """
 
-from . import sets
+from . import composite, sets, testing
 from .sets import Sublevel, Superlevel, everywhere, nowhere
 from .solution import FlowSegment, HybridSolution, TerminationCause
 from .solver import METHODS, PRIORITIES, solve
@@ -20,6 +20,7 @@ from .system import HybridSystem
 
 __all__ = [
     "HybridSystem", "HybridSolution", "FlowSegment", "TerminationCause", "solve",
-    "METHODS", "PRIORITIES", "sets", "Sublevel", "Superlevel", "everywhere", "nowhere",
+    "METHODS", "PRIORITIES", "sets", "Sublevel", "Superlevel", "everywhere", "nowhere", "composite", "testing",
 ]
+# hybrid.symbolic (sympy) and hybrid.plotting (matplotlib) are imported on demand: import hybrid.symbolic
 __version__ = "0.1.0"
