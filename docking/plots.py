@@ -432,6 +432,16 @@ def _setpoint(ax, pose, color, label, L):
             zorder=5)
 
 
+def _frame_topdown(ax, box):
+    """Limits, equal aspect, labels and grid of a top-down (E right, N up) axes; box = (N0, N1, E0, E1)."""
+    ax.set_xlim(box[2], box[3])
+    ax.set_ylim(box[0], box[1])
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_xlabel("E [m]")
+    ax.set_ylabel("N [m]")
+    ax.grid(alpha=0.3)
+
+
 def plot_topdown(res, fig=None, ax=None):
     """The path from above: quay, hull outlines at :func:`outline_instants`, set-points, wind.
 
@@ -466,12 +476,7 @@ def plot_topdown(res, fig=None, ax=None):
         _setpoint(ax, m["final"], "C6", "final set-point", L)
     corners = _free_corners(res, box)
     _wind_arrow(ax, res, corner=corners[1])
-    ax.set_xlim(box[2], box[3])
-    ax.set_ylim(box[0], box[1])
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("E [m]")
-    ax.set_ylabel("N [m]")
-    ax.grid(alpha=0.3)
+    _frame_topdown(ax, box)
     ax.legend(loc=_CORNERS[corners[0]], fontsize=7, framealpha=0.9)
     ax.set_title("Seen from above (N up, E right)", fontsize=10)
     return ax.figure if fig is None else fig
@@ -620,12 +625,7 @@ def animate(res, path, fps=10, duration_s=12.0, max_frames=150, dpi=100, figsize
                    va=("bottom", "top")[cy], fontsize=8,
                    family="monospace", bbox=dict(facecolor="white", alpha=0.85, edgecolor="0.7"), zorder=7)
     arrow = _wind_arrow(ax, res, corner=corners[2])
-    ax.set_xlim(box[2], box[3])
-    ax.set_ylim(box[0], box[1])
-    ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("E [m]")
-    ax.set_ylabel("N [m]")
-    ax.grid(alpha=0.3)
+    _frame_topdown(ax, box)
     ax.legend(loc=_CORNERS[corners[1]], fontsize=7, framealpha=0.9)
     ax.set_title(f"{res.scenario}: " + ("success" if res.success else "failed"), fontsize=10)
 
