@@ -54,7 +54,8 @@ def main(argv=None):
     if not a.skip_fake:
         cost = a.cost_ms / 1000.0
         kw = dict(base=BASE, directions_deg=list(range(0, 360, 10)), methods="UNB2:SW1", speeds=(0.0, 6.0),
-                  tol=0.1, seeds=4, check_below=0, run_fn=busy_run, fixed={"fake.cost_s": cost})
+                  tol=0.1, seeds=4, check_below=0, run_fn=busy_run, fixed={"fake.cost_s": cost},
+                  operation="mission")        # the fake reports only `failure`, judged by mission
         print(f"\n1) 1,000-run envelope machinery: 36 directions x 4 seeds, fake run of {a.cost_ms:g} ms CPU")
         print(f"{'backend':34s} {'runs':>5s} {'rounds':>6s} {'wall s':>7s} {'runs/s':>7s} {'speed-up':>8s} "
               f"{'over ideal':>10s}")
