@@ -117,6 +117,11 @@ FENDER_DESIGN = {"L_pp": 59.13, "speed": 0.3, "deflection": 0.5, "damping_ratio"
 
 _finite = check_finite
 
+#: Hysteresis of the position transitions (arrive, exit), as a fraction of L_pp (0.2 um for cs3).
+#: It must exceed the solver's membership tolerance on guard values (hybrid.sets.DEFAULT_TOL =
+#: 1e-9), or a state resting at the hysteresis counts as "in D" and jumps again at once.
+HYSTERESIS = 1e-7
+
 
 @dataclasses.dataclass(frozen=True)
 class Wall:
@@ -538,15 +543,15 @@ class Quay:
                 else:
                     out.append((-lam[i] / Fr, i, "separate"))
             elif mode < 0.5:
-                # hysteresis of 1e-9 L_pp, as for "exit": a release at p ~ 0 cannot re-arrive at once
-                out.append(((p - z[4 * i + 3]) / Lr - 1e-9, i, "arrive"))
+                # hysteresis, as for "exit": a release at p ~ 0 cannot re-arrive at once
+                out.append(((p - z[4 * i + 3]) / Lr - HYSTERESIS, i, "arrive"))
             elif model == "rigid" or mode > 1.5:
                 out.append((-lam[i] / Fr, i, "release"))
                 if model == "step":
                     out.append(((lam[i] - self.step_force) / Fr, i, "give_way"))
             else:
-                # hysteresis of 1e-9 L_pp: the exit cannot fire on the located entry point itself
-                out.append((-p / Lr - 1e-9, i, "exit"))
+                # hysteresis: the exit cannot fire on the located entry point itself
+                out.append((-p / Lr - HYSTERESIS, i, "exit"))
         return out
 
     def guards(self, eta, nu, z, tau_ext):
@@ -573,7 +578,7 @@ class Quay:
                 for i in range(self.n_walls):
                     cb, sb, pc, xo, yo = self._geo[i]
                     p = N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp)
-                    v = (p - z[4 * i + 3]) / self.L_ref - 1e-9
+                    v = (p - z[4 * i + 3]) / self.L_ref - HYSTERESIS
                     if v > best:
                         best = v
                 return best
@@ -685,6 +690,53 @@ class Quay:
             z2[b + 3] = max(p, 0.0)
         return tuple(nu_p.tolist()), z2
 
+    def _consistent_contacts(self, eta, nu, z, tau_ext):
+        """Contact states with a complementary set of constrained walls, or None.
+
+        Among the walls now in a constrained mode (step: sliding; rigid: resting), find the
+        largest subset S such that every wall in S pushes (multiplier > 0) and every other
+        one separates (its normal acceleration, with S held, is <= 0): the linear
+        complementarity conditions of frictionless contact, solved by enumeration (a corner
+        has two walls, so at most four subsets). A wall whose multiplier is zero to within
+        1e-9 m g (the instant its release guard fires) counts as letting go, so the
+        release is not undone at once.
+        """
+        tol_push = 1e-9 * self.F_ref
+        tol_acc = 1e-9 * GRAVITY
+        from itertools import combinations
+
+        cm = 2.0 if self.model == "step" else 1.0       # sliding (step) / resting (rigid)
+        cand = [i for i in range(self.n_walls) if abs(z[4 * i] - cm) < 0.5]
+        if len(cand) < 2:
+            return None
+        cp, sp = math.cos(eta[2]), math.sin(eta[2])
+        u, v, r = nu
+        for size in range(len(cand), -1, -1):
+            for S in combinations(cand, size):
+                zs = list(z)
+                for i in cand:
+                    if i not in S:
+                        zs[4 * i] = 0.0
+                        p = self._geometry(eta[0], eta[1], cp, sp, u, v, r, i)[3]
+                        zs[4 * i + 3] = max(p, 0.0)
+                cx, cy, cn, fx, fy, fn, lam, _ = self._evaluate(eta, nu, zs, tau_ext)
+                if any(lam[i] is None or lam[i] <= tol_push for i in S):
+                    continue
+                a = self.vd.minv(fx + cx, fy + cy, fn + cn)
+                ok = True
+                for i in cand:
+                    if i in S:
+                        continue
+                    c, s_, g3, p, w = self._geometry(eta[0], eta[1], cp, sp, u, v, r, i)
+                    xo, yo = self._geo[i][3], self._geo[i][4]
+                    wdot = r * (s_ * u - c * v) - r * r * (xo * c + yo * s_) + c * a[0] + s_ * a[1] + g3 * a[2]
+                    if wdot > tol_acc:
+                        ok = False
+                        break
+                if ok:
+                    return zs
+        return None
+
     def jump(self, eta, nu, z, tau_ext, tol=1e-12):
         """Apply the due transition(s): the one with the largest guard value, then any other wall's
         transition whose guard is >= -tol.
@@ -698,6 +750,13 @@ class Quay:
         z = list(z)
         lam = self._evaluate(eta, nu, z, tau_ext)[6]
         trans = sorted(self._transitions(eta, nu, z, lam), key=lambda t: -t[0])
+        if trans and trans[0][2] == "release":
+            # releasing one of several constrained walls changes the others' multipliers (they are
+            # coupled through M^-1): choose the whole consistent contact set at once, or the
+            # walls would let go and re-arrive in turn forever (a corner at departure)
+            zc = self._consistent_contacts(eta, nu, z, tau_ext)
+            if zc is not None:
+                return nu, zc
         done = set()
         first = True
         for value, i, kind in trans:

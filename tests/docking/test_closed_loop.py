@@ -118,3 +118,17 @@ def test_random_scenarios_keep_the_supervisor_invariants(raw):
     if not_dp.sum() > 1:
         held = z[not_dp]
         assert np.allclose(held, held[0], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("overrides", [
+    {"unberthing.reset_distance": 0.1, "wind.speed": 3.0, "wind.direction_from": 100.0},
+    {"unberthing.method": "UNB2", "unberthing.switch": "SW1", "unberthing.wind_feedforward": True,
+     "wind.speed": 3.0, "wind.direction_from": 130.0},
+    {"unberthing.method": "UNB2", "unberthing.switch": "SW1", "wind.speed": 2.484, "wind.direction_from": 130.0},
+], ids=["unb1-0.1-100deg", "unb2-ff-130deg", "unb2-130deg"])
+def test_corner_release_at_departure_does_not_chatter(overrides):
+    # found by the envelope sweep: both walls sliding, one multiplier exactly 0 at departure;
+    # the walls let go and re-arrived in turn (ZENO) before the contact set was chosen at once
+    res = run("s2_unb1_reset05", overrides)
+    assert res.solution.termination is TerminationCause.T_END, res.solution.message
+    assert res.solution.jump_count < 150
