@@ -835,7 +835,8 @@ def _default_validate(base, overrides):
 
 
 def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, dask_local=None,
-              progress=True, retry_errors=False, campaign=None, validate=None, mp_context="spawn"):
+              progress=True, retry_errors=False, campaign=None, validate=None, mp_context="spawn",
+              executor=None):
     """Run a list of override dicts on one base scenario; write each finished run to ``db``.
 
     Parameters
@@ -868,6 +869,8 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
         before any runs. Default: with the default run function, the scenario loader
         (:func:`docking.scenario.load`), so a misspelt key fails at once, not once per run.
         ``False``: no check.
+    executor : concurrent.futures.ProcessPoolExecutor, optional
+        A pool from :func:`local_pool` to run on (and leave running) instead of starting one.
     mp_context : str
         Start method of local worker processes (default ``"spawn"``: safe with threads in
         this process, same on every OS).
@@ -952,7 +955,7 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
                     raise TypeError(f"run_fn {run_fn!r} cannot be sent to worker processes ({exc}); use a "
                                     "top-level function of an importable module, or workers=0, or Dask") from None
                 n = min(workers or _default_workers(), len(todo))
-                _run_local(todo, run_fn, base, n, mp_context, handle)
+                _run_local(todo, run_fn, base, n, mp_context, handle, executor)
         except KeyboardInterrupt:
             if bar is not None:
                 bar.close()
@@ -997,16 +1000,31 @@ def _progress(progress, total, name, skipped):
     return bar
 
 
-def _run_local(todo, run_fn, base, workers, mp_context, handle):
-    """A process pool fed a window of 2 x workers tasks; a dead worker process costs its
-    in-flight tasks one attempt each (recorded as errors after _MAX_WORKER_DEATHS)."""
+def local_pool(workers=None, mp_context="spawn"):
+    """A process pool like the one :func:`run_tasks` starts, to pass as ``executor=`` to many calls
+    (e.g. the rounds of an envelope's bisection) so the workers start, and import scipy, once.
+    The caller shuts it down (``with local_pool(2) as pool: ...``)."""
     ctx = multiprocessing.get_context(mp_context) if mp_context else None
+    return cf.ProcessPoolExecutor(max_workers=workers or _default_workers(), mp_context=ctx,
+                                  initializer=_watch_parent, initargs=(os.getpid(),))
+
+
+def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None):
+    """A process pool fed a window of 2 x workers tasks; a dead worker process costs its
+    in-flight tasks one attempt each (recorded as errors after _MAX_WORKER_DEATHS).
+    With ``executor`` (see :func:`local_pool`) that pool is used and left running, until it breaks."""
+    if executor is not None and getattr(executor, "_broken", False):
+        executor = None                       # a shared pool that lost a worker earlier: start afresh
     pending = deque(todo)
     deaths = Counter()
-    window = 2 * workers
+    window = 2 * (executor._max_workers if executor is not None else workers)
     while pending:
-        pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_watch_parent,
-                                      initargs=(os.getpid(),))
+        if executor is not None:
+            pool, executor = executor, None
+            shared = True
+        else:
+            pool = local_pool(workers, mp_context)
+            shared = False
         inflight = {}
         try:
             broken = False
@@ -1046,9 +1064,11 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle):
                         pending.appendleft((k, t))
                 inflight.clear()
         except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
+            if not shared:
+                pool.shutdown(wait=False, cancel_futures=True)
             raise
-        pool.shutdown(wait=True)
+        if not shared or broken:
+            pool.shutdown(wait=not broken)
 
 
 def _run_dask(todo, run_fn, base, scheduler, dask_local, handle, bar):

@@ -614,6 +614,14 @@ def _op_verdict(row, judged):
     return False, crit, res.get("failure") or row.get("failure")
 
 
+class _PoolCloser:
+    def __init__(self, pool):
+        self.pool = pool
+
+    def close(self):
+        self.pool.shutdown(wait=True)
+
+
 class _Runner:
     """One run_tasks call per round; keeps a Dask client across rounds."""
 
@@ -638,6 +646,12 @@ class _Runner:
         self.executed = 0
         self.keys = set()
         self.rounds = 0
+        self.pool = None
+        if self.scheduler is None and (workers is None or workers > 0):
+            # one process pool for every round: workers start (and import scipy) once
+            from .campaign import local_pool
+            self.pool = local_pool(workers)
+            self.own.append(_PoolCloser(self.pool))
 
     def __call__(self, tasks):
         from .campaign import load_results, run_tasks
@@ -645,7 +659,7 @@ class _Runner:
             return []
         summ = run_tasks(tasks, self.db, base=self.base, run_fn=self.run_fn, workers=self.workers,
                          scheduler=self.scheduler, progress=self.progress, campaign=self.name,
-                         validate=False)
+                         validate=False, executor=self.pool)
         self.executed += summ.done
         self.rounds += 1
         self.keys.update(summ.keys)

@@ -505,3 +505,20 @@ def test_docs_examples_run(tmp_path, monkeypatch):
     for code in blocks:
         exec(compile(code, "docs/campaigns.md", "exec"), {"__name__": "__main__"})
     assert len(load_results(tmp_path / "wind-demo.db")) == 4
+
+
+def test_a_shared_pool_serves_several_calls_and_stays_up(tmp_path):
+    from docking.campaign import load_results, local_pool, run_tasks
+    from tests.docking.campaign_fakes import fake_run
+    db = tmp_path / "shared.db"
+    with local_pool(2) as pool:
+        a = run_tasks([{"wind.speed": v} for v in (1.0, 2.0, 3.0)], db, base="s1_unb1_reset05",
+                      run_fn=fake_run, workers=2, progress=False, validate=False, executor=pool)
+        b = run_tasks([{"wind.speed": v} for v in (4.0, 5.0)], db, base="s1_unb1_reset05",
+                      run_fn=fake_run, workers=2, progress=False, validate=False, executor=pool)
+        assert not getattr(pool, "_broken", False)
+        assert pool.submit(abs, -3).result(timeout=30) == 3          # still running after both calls
+    assert a.done == 3 and b.done == 2
+    rows = load_results(db)
+    assert sorted(r["params"]["wind.speed"] for r in rows) == [1.0, 2.0, 3.0, 4.0, 5.0]
+    assert len({r["worker"] for r in rows}) <= 2                        # the same two worker processes
