@@ -39,7 +39,7 @@ from .errors import ConfigError
 from .quay import Quay, Wall
 from .reference import ReferenceParams
 from .supervisor import DockingController
-from .wind import CS3_WINDAGE, Wind, WindParams
+from .wind import CS3_WINDAGE, Wind, WindParams, current_velocity_ned, relative_velocity
 
 __all__ = ["Plant", "ClosedLoop", "build", "PLANT_BASE", "PLANT_OUTPUT"]
 
@@ -63,7 +63,7 @@ class Plant:
     windage : docking.wind.WindageParams
     """
 
-    def __init__(self, vessel, thrusters, quay, wind, windage):
+    def __init__(self, vessel, thrusters, quay, wind, windage, current=(0.0, 0.0)):
         self.vessel = vessel
         self.thrusters = thrusters
         self.quay = quay
@@ -81,6 +81,9 @@ class Plant:
         self._wind_load = wind_load
         self._wkey, self._wval = None, (0.0, 0.0, 0.0)
         self._vd = quay.vd
+        # constant current (NED, m/s): damping acts on the velocity relative to the water
+        self.current = (float(current[0]), float(current[1]))
+        self._has_current = self.current != (0.0, 0.0)
         self._free_fast = quay.model != "fender"
         self._mode_idx = tuple(4 * i for i in range(quay.n_walls))
         self._zero_z = (0.0,) * quay.n_z
@@ -100,7 +103,16 @@ class Plant:
 
     def _ext(self, xl):
         w = self.wind_body(xl)
-        return (xl[6] + w[0], xl[7] + w[1], xl[8] + w[2]), w
+        if not self._has_current:
+            return (xl[6] + w[0], xl[7] + w[1], xl[8] + w[2]), w
+        # the vessel model subtracts D(nu) nu; with a current the damping is D(nu_r) nu_r,
+        # nu_r = nu - R^T v_c (Fossen 2021, section 10.3; the rotation of v_c in the body frame
+        # at low yaw rate is neglected): add the difference as a load
+        psi, u, v, r = xl[2], xl[3], xl[4], xl[5]
+        ur, vr = relative_velocity(u, v, psi, *self.current)
+        h0 = self._vd.hydro(u, v, r)
+        h1 = self._vd.hydro(ur, vr, r)
+        return (xl[6] + w[0] + h0[0] - h1[0], xl[7] + w[1] + h0[1] - h1[1], xl[8] + w[2] + h0[2] - h1[2]), w
 
     def flow(self, x, u):
         xl = x.tolist()
@@ -302,7 +314,9 @@ def build(config):
                            spectrum=w["spectrum"], seed=w["seed"], scale=vessel_scale,
                            f_max=w["f_max"], dt=0.2 / w["f_max"],
                            duration=max(phys["sim"]["t_end"] * 1.05, 10.0)))
-    plant = Plant(vessel, thr, quay, wind, _windage_for(vessel))
+    cur = phys["current"]
+    plant = Plant(vessel, thr, quay, wind, _windage_for(vessel),
+                  current=current_velocity_ned(cur["speed"], cur["direction_to"]))
 
     c = phys["control"]
     gains = dp_gains(vessel.M, vessel.D, omega_n=c["dp_omega"], zeta=c["dp_zeta"])

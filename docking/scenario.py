@@ -52,6 +52,8 @@ wind.f_max         highest gust frequency, Hz at full scale (default 0.2: period
                    down to 5 s, beyond the vessel's low-frequency response, whose
                    time constants are 10-77 s full scale; keeps 82 % of the Frøya
                    variance at U10 = 14.8 m/s); the gust grid is 0.2/f_max s
+current.speed      constant current, m/s at the vessel's scale (default 0; the thesis has none)
+current.direction_to  deg, where the current flows to (default 0 = north)
 control.dp_omega   DP bandwidth, rad/s (default 0.3, ours: docs/thesis-notes.md §7)
 control.dp_zeta    (default 1)
 control.ref_omega  reference-model omega per DOF (N, E, psi), rad/s
@@ -98,6 +100,7 @@ DEFAULTS = {
                    "feedforward_bias": [0.0, 0.0, 0.0], "adaptive_reset": False},
     "wind": {"speed": 0.0, "direction_from": 180.0, "onset": 180.0, "spectrum": "none", "seed": 0,
              "f_max": 0.2},
+    "current": {"speed": 0.0, "direction_to": 0.0},
     "control": {"dp_omega": 0.3, "dp_zeta": 1.0, "ref_omega": [0.04, 0.04, 0.08], "ref_zeta": 1.0,
                 "observer": False},
     "sim": {"t_end": 400.0, "rtol": 1e-5, "atol": 1e-7, "max_step": 2.0, "method": "RK45"},
@@ -116,7 +119,7 @@ _DIM = {
     "berthing.bias": 3, "berthing.ramp_time": 0.5,
     "unberthing.reset_distance": 1, "unberthing.switch_distance": 1,
     "unberthing.feedforward_bias": (3, 3, 4),
-    "wind.speed": 0.5, "wind.onset": 0.5,
+    "wind.speed": 0.5, "wind.onset": 0.5, "current.speed": 0.5,
     "control.dp_omega": -0.5, "control.ref_omega": -0.5,
     "sim.t_end": 0.5, "sim.max_step": 0.5,
     "criteria.clear_within": 0.5, "criteria.max_bounce": 1, "criteria.recontact_clearance": 1, "criteria.max_impact_speed": 0.5,
@@ -241,6 +244,8 @@ _CHECKS = {
     "wind.spectrum": lambda k, v: _choice(k, v, ("none", "norsok")),
     "wind.seed": _seed,
     "wind.f_max": lambda k, v: _num(k, v, 0.0, 5.0, lo_open=True, unit="Hz"),
+    "current.speed": _nonneg("m/s"),
+    "current.direction_to": lambda k, v: _num(k, v, -360.0, 360.0, unit="deg"),
     "control.dp_omega": _pos("rad/s"),
     "control.dp_zeta": lambda k, v: _num(k, v, 0.0, 10.0, lo_open=True),
     "control.ref_omega": lambda k, v: _vec_or_scalar3(k, v, "rad/s"),

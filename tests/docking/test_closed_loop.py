@@ -132,3 +132,27 @@ def test_corner_release_at_departure_does_not_chatter(overrides):
     res = run("s2_unb1_reset05", overrides)
     assert res.solution.termination is TerminationCause.T_END, res.solution.message
     assert res.solution.jump_count < 150
+
+
+def test_a_drifting_vessel_takes_the_current_speed():
+    # no thrust, constant current to the east: damping on the relative velocity drives it to zero,
+    # so the vessel ends up moving with the water (closed form of the linear model's steady state)
+    import hybrid
+    from hybrid.sets import Sublevel
+    cfg = scenario.load("s1_unb1_reset05", {"current.speed": 0.05, "current.direction_to": 90.0,
+                                            "quay.position": [300.0, 500.0]})
+    plant = closed_loop.build(cfg).plant
+    zero = np.zeros(3)
+    H = hybrid.HybridSystem(lambda x: plant.flow(x, zero), lambda x: plant.jump(x, zero),
+                            jump_set=Sublevel(plant.contact_guard))
+    sol = hybrid.solve(H, plant.initial_state((0.0, 0.0, 0.0)), (0.0, 400.0), rtol=1e-9, atol=1e-11)
+    psi, u, v, r = sol.x_final[2:6]
+    vn, ve = math.cos(psi) * u - math.sin(psi) * v, math.sin(psi) * u + math.cos(psi) * v
+    assert ve == pytest.approx(0.05, rel=1e-3) and abs(vn) < 5e-5        # over ground = the current
+    assert abs(r) < 1e-6
+    # and with no current it stays put
+    cfg0 = scenario.load("s1_unb1_reset05", {"quay.position": [300.0, 500.0]})
+    p0 = closed_loop.build(cfg0).plant
+    H0 = hybrid.HybridSystem(lambda x: p0.flow(x, zero), lambda x: p0.jump(x, zero))
+    sol0 = hybrid.solve(H0, p0.initial_state((0.0, 0.0, 0.0)), (0.0, 100.0))
+    assert np.allclose(sol0.x_final[:6], 0.0)
