@@ -115,8 +115,8 @@ class Plant:
         return (xl[6] + w[0] + h0[0] - h1[0], xl[7] + w[1] + h0[1] - h1[1], xl[8] + w[2] + h0[2] - h1[2]), w
 
     def flow(self, x, u):
-        xl = x.tolist()
-        ul = u.tolist()
+        xl = x if type(x) is list else x.tolist()
+        ul = u if type(u) is list else u.tolist()
         ext, _ = self._ext(xl)
         z = xl[10:]
         psi, uu, vv, rr = xl[2], xl[3], xl[4], xl[5]
@@ -135,21 +135,21 @@ class Plant:
         c2 = l2 if c2 > l2 else (-l2 if c2 < -l2 else c2)
         out = [c * uu - s * vv, s * uu + c * vv, rr, nu_dot[0], nu_dot[1], nu_dot[2],
                (c0 - xl[6]) * itc[0], (c1 - xl[7]) * itc[1], (c2 - xl[8]) * itc[2], 1.0]
-        out.extend(zdot)
-        return np.array(out)
+        out += zdot
+        return out
 
     def output(self, x):
-        xl = x.tolist()
+        xl = x if type(x) is list else x.tolist()
         w = self.wind_body(xl)
-        return np.array(xl[0:6] + [xl[9], w[0], w[1], w[2], xl[6], xl[7], xl[8]])
+        return xl[0:6] + [xl[9], w[0], w[1], w[2], xl[6], xl[7], xl[8]]
 
     def contact_guard(self, x):
-        xl = x.tolist()
+        xl = x if type(x) is list else x.tolist()
         ext, _ = self._ext(xl)
         return -self.quay.jump_guard(xl[0:3], xl[3:6], xl[10:], ext)
 
     def jump(self, x, u):
-        xl = x.tolist()
+        xl = x if type(x) is list else x.tolist()
         ext, _ = self._ext(xl)
         nu, z = self.quay.jump(xl[0:3], xl[3:6], xl[10:], ext)
         return np.array(xl[0:3] + list(nu) + xl[6:10] + list(z))
@@ -236,7 +236,7 @@ class ClosedLoop:
             x = X[k]
             u = self.controller_input(x)
             xc = x[cs].tolist()
-            c, d = self.controller.command(xc, u.tolist())
+            c, d = self.controller.command(xc, np.asarray(u, dtype=float).tolist())
             tau_c[k], tau_dp[k] = c, d
             xp = x[ps].tolist()
             wind[k] = self.plant.wind_body(xp)
@@ -356,6 +356,7 @@ def build(config):
         init.update(x_extra)
     else:
         connections["ctrl.u"] = "plant.y[0:10]"
-    system = connect(subsystems, connections, name=f"docking[{config['name']}]")
+    # the blocks are written on floats: lists in the solver's hot path halve the cost of a call
+    system = connect(subsystems, connections, name=f"docking[{config['name']}]", signals="list")
     x0 = system.initial_state(**init)
     return ClosedLoop(config, phys, system, x0, plant, ctrl, walls, vessel)

@@ -31,6 +31,11 @@ from .observer import (OBSERVER_STATE, SENSOR_STATE, MeasurementParams, Observer
 __all__ = ["observer_subsystems"]
 
 
+def _l(v):
+    """A list of floats from a list (the composite's hot path) or an array (its other paths)."""
+    return v if type(v) is list else v.tolist()
+
+
 def observer_subsystems(vessel, lam, pose, velocity, *, seed=0, duration=1000.0, model_scale=30.0):
     """``(subsystems, connections, initial states)`` adding a sensor and an observer to the loop."""
     base = MeasurementParams()
@@ -42,23 +47,24 @@ def observer_subsystems(vessel, lam, pose, velocity, *, seed=0, duration=1000.0,
                                    scale=max(1.0, model_scale / lam))
 
     def s_flow(x, u):
-        return np.array(sensor.flow(x))
+        return sensor.flow(x)
 
     def s_jump(x, u):
-        return np.array(sensor.jump(x.tolist(), u.tolist()))
+        return sensor.jump(_l(x), _l(u))
 
     sens = HybridSubsystem(s_flow, s_jump, flow_set=Sublevel(lambda x: sensor.flow_guard(x), name="sample wait"),
                            jump_set=Sublevel(lambda x: sensor.jump_guard(x), name="sample due"),
-                           output=lambda x: x[2:5], state_dim=5, input_dim=3, output_dim=3,
+                           output=lambda x: _l(x)[2:5], state_dim=5, input_dim=3, output_dim=3,
                            state_names=SENSOR_STATE, input_names=("N_true", "E_true", "psi_true"),
                            output_names=("y_N", "y_E", "y_psi"), name="sensor")
 
     def o_flow(x, u):
-        ul = u.tolist()
-        return np.array(observer_derivative(x.tolist(), ul[0:3], ul[3:6], op))
+        ul = _l(u)
+        return observer_derivative(_l(x), ul[0:3], ul[3:6], op)
 
     def o_out(x):
-        return x[[6, 7, 8, 12, 13, 14]]
+        xl = _l(x)
+        return xl[6:9] + xl[12:15]
 
     obs = HybridSubsystem(o_flow, None, output=o_out, state_dim=15, input_dim=6, output_dim=6,
                           state_names=OBSERVER_STATE, input_names=("m_N", "m_E", "m_psi", "t_X", "t_Y", "t_N"),

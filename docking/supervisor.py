@@ -165,18 +165,20 @@ class DockingController:
         return unberthing_force(psi, frozen, ffn, yaw_moment=dp[2]), dp
 
     def output(self, x, u):
-        xl, ul = x.tolist(), u.tolist()
-        return np.array(self.command(xl, ul)[0])
+        xl = x if type(x) is list else x.tolist()
+        ul = u if type(u) is list else u.tolist()
+        return list(self.command(xl, ul)[0])
 
     def flow(self, x, u):
-        xl, ul = x.tolist(), u.tolist()
+        xl = x if type(x) is list else x.tolist()
+        ul = u if type(u) is list else u.tolist()
         d = list(reference_rhs(self.reference, xl[_I_R:_I_R + 3], xl))
         if self._dp_active(int(round(xl[_I_SUP]))):
             d += (ul[0] - xl[0], ul[1] - xl[1], (ul[2] - xl[2] + math.pi) % (2 * math.pi) - math.pi)
         else:
             d += _ZERO3
         d += _TAIL          # sup' = 0, time in mode' = 1, memories' = 0
-        return np.array(d)
+        return d
 
     # -- supervisor ------------------------------------------------------------------------
     def transition_guard(self, x, u):
@@ -199,7 +201,8 @@ class DockingController:
         return Sublevel(lambda x, u: self.transition_guard(x, u), name="supervisor")
 
     def jump(self, x, u):
-        xl, ul = x.tolist(), u.tolist()
+        xl = x if type(x) is list else x.tolist()
+        ul = u if type(u) is list else u.tolist()
         sup = int(round(xl[_I_SUP]))
         out = list(xl)
         psi = ul[2]

@@ -449,7 +449,7 @@ class CompositeSystem(HybridSystem):
     jump_tol : float
     """
 
-    def __init__(self, subsystems, connections=(), *, name="composite", jump_tol=DEFAULT_TOL):
+    def __init__(self, subsystems, connections=(), *, name="composite", jump_tol=DEFAULT_TOL, signals="array"):
         if isinstance(subsystems, Mapping):
             for key, s in subsystems.items():
                 if getattr(s, "name", key) != key:
@@ -469,6 +469,10 @@ class CompositeSystem(HybridSystem):
             by_name[s.name] = k
         if not (jump_tol >= 0):
             raise ValueError(f"jump_tol must be >= 0, got {jump_tol!r}")
+        if signals not in ("array", "list"):
+            raise ValueError(f"signals must be 'array' or 'list', got {signals!r}")
+        self.signals = signals
+        self._lists = False          # True while generating the hot-path functions in list mode
         self.subsystems = subs
         self.jump_tol = float(jump_tol)
         self._by_name = by_name
@@ -533,7 +537,8 @@ class CompositeSystem(HybridSystem):
         self._d_parts = tuple(d_parts)
 
         # ---- code generation -----------------------------------------------------------
-        ns = {"_empty": np.empty, "_cat": np.concatenate, "_E": _EMPTY, "_int": int, "_max": max, "_min": min}
+        ns = {"_empty": np.empty, "_cat": np.concatenate, "_E": _EMPTY, "_EL": [], "_int": int, "_max": max,
+              "_min": min, "_array": np.array, "_ZC": (0.0,) * N}
         for k, s in enumerate(subs):
             ns[f"_f{k}"] = s.flow_map
             ns[f"_h{k}"] = getattr(s, "_output_of_u", None) or s.output
@@ -541,7 +546,10 @@ class CompositeSystem(HybridSystem):
                 info = self._guard_info.get((k, which))
                 if info is not None:
                     ns[f"_{which[0]}g{k}"] = info[0]
+        for k, s_ in enumerate(subs):
+            ns[f"_Z{k}"] = (0.0,) * s_.state_dim
         src = []
+        self._lists = signals == "list"     # the flow map and the guards: the hot path
         flow_subs = [k for k, s in enumerate(subs) if s.state_dim > 0 and s.flow_map is not None]
         src += self._gen_function("_flow", [k for k in flow_subs if subs[k].flow_arity > 1],
                                   self._flow_body(flow_subs), x_subs=flow_subs)
@@ -561,6 +569,7 @@ class CompositeSystem(HybridSystem):
             D = None
         else:
             D = nowhere
+        self._lists = False                  # jumps, inputs(), outputs(): arrays, off the hot path
         all_inputs = [k for k, s in enumerate(subs) if s.input_dim > 0]
         src += self._gen_function("_all_inputs", all_inputs,
                                   [f"    return ({''.join(self._u_expr(k) + ', ' for k in range(N))})"],
@@ -623,15 +632,21 @@ class CompositeSystem(HybridSystem):
     def _u_expr(self, k):
         s = self.subsystems[k]
         if s.input_dim == 0:
-            return "_E"
+            return "_EL" if self._lists else "_E"
         parts = []
         for (p, a, b) in self._inputs[k]:
             whole = a == 0 and b == self.subsystems[p].output_dim
             parts.append(f"y{p}" if whole else f"y{p}[{a}:{b}]")
-        return parts[0] if len(parts) == 1 else f"_cat(({', '.join(parts)},))"
+        if len(parts) == 1:
+            return parts[0]
+        if self._lists:
+            return "(" + " + ".join(parts) + ")"
+        return f"_cat(({', '.join(parts)},))"
 
     def _x_expr(self, k):
-        return f"x{k}" if self.subsystems[k].state_dim else "_E"
+        if not self.subsystems[k].state_dim:
+            return "_EL" if self._lists else "_E"
+        return f"x{k}"
 
     def _needed_outputs(self, input_subs):
         """Subsystems whose outputs must be evaluated to form the inputs of ``input_subs``, in order."""
@@ -652,10 +667,13 @@ class CompositeSystem(HybridSystem):
         outs = self._needed_outputs(input_subs)
         x_needed = set(input_subs if x_subs is None else x_subs) | set(outs)
         lines = [f"def {fname}(x, t, j):"]
+        if self._lists and any(subs[k].state_dim for k in x_needed):
+            lines.append("    xl = x.tolist()")
+        src = "xl" if self._lists else "x"
         for k in sorted(x_needed):
             if subs[k].state_dim:
                 sl = self._slices[k]
-                lines.append(f"    x{k} = x[{sl.start}:{sl.stop}]")
+                lines.append(f"    x{k} = {src}[{sl.start}:{sl.stop}]")
         for k in outs:
             s = subs[k]
             if s.output is None:
@@ -674,6 +692,19 @@ class CompositeSystem(HybridSystem):
 
     def _flow_body(self, flow_subs):
         subs = self.subsystems
+        if self._lists:
+            # each block returns a sequence of floats; one array is built at the end
+            lines = ["    dx = []"]
+            for k, s in enumerate(subs):
+                if not s.state_dim:
+                    continue
+                if k in flow_subs:
+                    lines.append(f"    dx += {self._call('_f', s.flow_arity, k)}")
+                else:
+                    lines.append(f"    dx += _Z{k}")
+            lines.append("    dx += _ZC")
+            lines.append("    return _array(dx)")
+            return lines
         lines = [f"    dx = _empty({self._n_states + len(subs)})"]
         for k in flow_subs:
             sl = self._slices[k]
@@ -813,7 +844,12 @@ class CompositeSystem(HybridSystem):
                     x[self._slices[k]] if s.output is None else s.output(x[self._slices[k]]))
             except Exception as exc:   # noqa: BLE001
                 raise type(exc)(f"{s.name}: output failed at {what}: {exc}") from exc
-            if not isinstance(y, np.ndarray) or y.shape != (s.output_dim,):
+            if self.signals == "list":
+                if isinstance(y, np.ndarray) or not isinstance(y, list) or len(y) != s.output_dim:
+                    raise ValueError(f"{s.name}: with signals='list' the output must return a list of "
+                                     f"{s.output_dim} floats, got {type(y).__name__}")
+                y = np.asarray(y, dtype=float)
+            elif not isinstance(y, np.ndarray) or y.shape != (s.output_dim,):
                 shape = y.shape if isinstance(y, np.ndarray) else type(y).__name__
                 raise ValueError(f"{s.name}: output must return a numpy array of shape ({s.output_dim},), "
                                  f"got {shape}")
@@ -899,7 +935,7 @@ def _lift_atom(atom, composite, k):
     return Sublevel(lifted, name=lifted.__name__)
 
 
-def connect(subsystems, connections=(), *, name="composite", jump_tol=DEFAULT_TOL):
+def connect(subsystems, connections=(), *, name="composite", jump_tol=DEFAULT_TOL, signals="array"):
     """Connect subsystems output-to-input by name into one :class:`hybrid.HybridSystem`.
 
     Parameters
@@ -917,6 +953,13 @@ def connect(subsystems, connections=(), *, name="composite", jump_tol=DEFAULT_TO
     name : str
     jump_tol : float
         Tolerance of the "is subsystem i in its D_i" test in the jump map.
+    signals : {"array", "list"}
+        How the generated flow map and guards (the solver's hot path) pass states, inputs and
+        outputs: numpy arrays (default), or Python lists of floats, which for small blocks
+        written on floats roughly halves the cost of a call (numpy's per-call overhead
+        dominates at a few dozen states). In ``"list"`` mode every block's functions get lists
+        in the hot path and arrays elsewhere (jumps, ``inputs``, ``outputs``), so they must
+        accept any sequence; outputs must return lists, flow maps any sequence of floats.
 
     Returns
     -------
@@ -947,4 +990,4 @@ def connect(subsystems, connections=(), *, name="composite", jump_tol=DEFAULT_TO
     >>> round(float(sol.x_final[0]), 9)    # x_{k+1} = (1 - T) x_k, four periods
     0.0625
     """
-    return CompositeSystem(subsystems, connections, name=name, jump_tol=jump_tol)
+    return CompositeSystem(subsystems, connections, name=name, jump_tol=jump_tol, signals=signals)
