@@ -167,7 +167,7 @@ class Plant:
         return HybridSubsystem(self.flow, self.jump, jump_set=Sublevel(self.contact_guard, name="quay"),
                                output=self.output, state_dim=self.n, input_dim=3, output_dim=len(PLANT_OUTPUT),
                                state_names=self.state_names, input_names=("X_c", "Y_c", "N_c"),
-                               output_names=PLANT_OUTPUT, name="plant")
+                               output_names=PLANT_OUTPUT, name="plant", lists=True)
 
 
 class ClosedLoop:
@@ -338,7 +338,7 @@ def build(config):
     ctrl_sub = HybridSubsystem(ctrl.flow, ctrl.jump, jump_set=ctrl.jump_set(), output=ctrl.output,
                                state_dim=len(ctrl.state_names), input_dim=len(ctrl.input_names), output_dim=3,
                                state_names=ctrl.state_names, input_names=ctrl.input_names,
-                               output_names=("X_c", "Y_c", "N_c"), name="ctrl", feedthrough=True)
+                               output_names=("X_c", "Y_c", "N_c"), name="ctrl", feedthrough=True, lists=True)
 
     s = phys["start"]
     pose = (s["pose"][0], s["pose"][1], deg(s["pose"][2]))

@@ -56,7 +56,7 @@ def observer_subsystems(vessel, lam, pose, velocity, *, seed=0, duration=1000.0,
                            jump_set=Sublevel(lambda x: sensor.jump_guard(x), name="sample due"),
                            output=lambda x: _l(x)[2:5], state_dim=5, input_dim=3, output_dim=3,
                            state_names=SENSOR_STATE, input_names=("N_true", "E_true", "psi_true"),
-                           output_names=("y_N", "y_E", "y_psi"), name="sensor")
+                           output_names=("y_N", "y_E", "y_psi"), name="sensor", lists=True)
 
     def o_flow(x, u):
         ul = _l(u)
@@ -68,7 +68,8 @@ def observer_subsystems(vessel, lam, pose, velocity, *, seed=0, duration=1000.0,
 
     obs = HybridSubsystem(o_flow, None, output=o_out, state_dim=15, input_dim=6, output_dim=6,
                           state_names=OBSERVER_STATE, input_names=("m_N", "m_E", "m_psi", "t_X", "t_Y", "t_N"),
-                          output_names=("N_hat", "E_hat", "psi_hat", "u_hat", "v_hat", "r_hat"), name="observer")
+                          output_names=("N_hat", "E_hat", "psi_hat", "u_hat", "v_hat", "r_hat"), name="observer",
+                          lists=True)
     conn = {"sensor.u": "plant.y[0:3]", "observer.u[0:3]": "sensor.y", "observer.u[3:6]": "plant.y[10:13]",
             "ctrl.u[0:6]": "observer.y", "ctrl.u[6:10]": "plant.y[6:10]"}
     x_sensor = np.array(sensor.initial_state(pose))

@@ -167,7 +167,7 @@ class HybridSubsystem:
 
     def __init__(self, flow_map=None, jump_map=None, flow_set=everywhere, jump_set=nowhere, output=None, *,
                  state_dim, input_dim=0, output_dim=None, state_names=None, input_names=None,
-                 output_names=None, name, feedthrough=False):
+                 output_names=None, name, feedthrough=False, lists=False):
         if not isinstance(name, str) or not _NAME_RE.match(name):
             raise ValueError(f"subsystem name must be an identifier (letters, digits, _), got {name!r}")
         self.name = name
@@ -195,6 +195,9 @@ class HybridSubsystem:
         self.flow_map = flow_map
         self.jump_map = jump_map
         self.output = output
+        # written on sequences of floats (lists in a signals="list" composite's hot path, arrays
+        # elsewhere), with an output returning a list; other blocks get arrays, converted for them
+        self.lists = bool(lists)
         self.flow_arity = None if flow_map is None else _arity(flow_map, f"{name}: flow_map", (1, 2, 3, 4))
         self.jump_arity = None if jump_map is None else _arity(jump_map, f"{name}: jump_map", (1, 2, 3, 4))
         if output is None:
@@ -431,6 +434,11 @@ def _pieces(src_sub, src_idx):
     return [tuple(r) for r in runs]
 
 
+def _as_list(v):
+    """An array block's output as a list, for a signals="list" composite."""
+    return v.tolist() if isinstance(v, np.ndarray) else list(v)
+
+
 class CompositeSystem(HybridSystem):
     """Subsystems connected output-to-input, as one :class:`hybrid.HybridSystem`.
 
@@ -538,7 +546,7 @@ class CompositeSystem(HybridSystem):
 
         # ---- code generation -----------------------------------------------------------
         ns = {"_empty": np.empty, "_cat": np.concatenate, "_E": _EMPTY, "_EL": [], "_int": int, "_max": max,
-              "_min": min, "_array": np.array, "_ZC": (0.0,) * N}
+              "_min": min, "_array": np.array, "_ZC": (0.0,) * N, "_A": np.array, "_L": _as_list}
         for k, s in enumerate(subs):
             ns[f"_f{k}"] = s.flow_map
             ns[f"_h{k}"] = getattr(s, "_output_of_u", None) or s.output
@@ -631,22 +639,37 @@ class CompositeSystem(HybridSystem):
 
     def _u_expr(self, k):
         s = self.subsystems[k]
+        if self._lists and not s.lists:
+            self._lists = False                   # an array block in a list composite
+            try:
+                return "_E" if s.input_dim == 0 else f"_A({self._list_u_expr(k)})"
+            finally:
+                self._lists = True
+        return self._list_u_expr(k) if self._lists else self._array_u_expr(k)
+
+    def _list_u_expr(self, k):
+        return self._array_u_expr(k, lists=True)
+
+    def _array_u_expr(self, k, lists=None):
+        lists = self._lists if lists is None else lists
+        s = self.subsystems[k]
         if s.input_dim == 0:
-            return "_EL" if self._lists else "_E"
+            return "_EL" if lists else "_E"
         parts = []
         for (p, a, b) in self._inputs[k]:
             whole = a == 0 and b == self.subsystems[p].output_dim
             parts.append(f"y{p}" if whole else f"y{p}[{a}:{b}]")
         if len(parts) == 1:
             return parts[0]
-        if self._lists:
+        if lists:
             return "(" + " + ".join(parts) + ")"
         return f"_cat(({', '.join(parts)},))"
 
     def _x_expr(self, k):
-        if not self.subsystems[k].state_dim:
-            return "_EL" if self._lists else "_E"
-        return f"x{k}"
+        s = self.subsystems[k]
+        if not s.state_dim:
+            return "_EL" if (self._lists and s.lists) else "_E"
+        return f"_A(x{k})" if (self._lists and not s.lists) else f"x{k}"
 
     def _needed_outputs(self, input_subs):
         """Subsystems whose outputs must be evaluated to form the inputs of ``input_subs``, in order."""
@@ -676,14 +699,15 @@ class CompositeSystem(HybridSystem):
                 lines.append(f"    x{k} = {src}[{sl.start}:{sl.stop}]")
         for k in outs:
             s = subs[k]
+            wrap = "_L" if (self._lists and not s.lists) else ""
             if s.output is None:
                 lines.append(f"    y{k} = x{k}")
             elif getattr(s, "_output_of_u", None) is not None:
-                lines.append(f"    y{k} = _h{k}({self._u_expr(k)})")
+                lines.append(f"    y{k} = {wrap}(_h{k}({self._u_expr(k)}))")
             elif s.feedthrough:
-                lines.append(f"    y{k} = _h{k}({self._x_expr(k)}, {self._u_expr(k)})")
+                lines.append(f"    y{k} = {wrap}(_h{k}({self._x_expr(k)}, {self._u_expr(k)}))")
             else:
-                lines.append(f"    y{k} = _h{k}({self._x_expr(k)})")
+                lines.append(f"    y{k} = {wrap}(_h{k}({self._x_expr(k)}))")
         return lines + body + [""]
 
     def _call(self, fn, arity, k):
@@ -698,11 +722,12 @@ class CompositeSystem(HybridSystem):
             for k, s in enumerate(subs):
                 if not s.state_dim:
                     continue
+                # extend, not +=: list += ndarray is numpy's broadcasting addition
                 if k in flow_subs:
-                    lines.append(f"    dx += {self._call('_f', s.flow_arity, k)}")
+                    lines.append(f"    dx.extend({self._call('_f', s.flow_arity, k)})")
                 else:
-                    lines.append(f"    dx += _Z{k}")
-            lines.append("    dx += _ZC")
+                    lines.append(f"    dx.extend(_Z{k})")
+            lines.append("    dx.extend(_ZC)")
             lines.append("    return _array(dx)")
             return lines
         lines = [f"    dx = _empty({self._n_states + len(subs)})"]
@@ -844,7 +869,7 @@ class CompositeSystem(HybridSystem):
                     x[self._slices[k]] if s.output is None else s.output(x[self._slices[k]]))
             except Exception as exc:   # noqa: BLE001
                 raise type(exc)(f"{s.name}: output failed at {what}: {exc}") from exc
-            if self.signals == "list":
+            if self.signals == "list" and s.lists:
                 if isinstance(y, np.ndarray) or not isinstance(y, list) or len(y) != s.output_dim:
                     raise ValueError(f"{s.name}: with signals='list' the output must return a list of "
                                      f"{s.output_dim} floats, got {type(y).__name__}")
@@ -957,9 +982,10 @@ def connect(subsystems, connections=(), *, name="composite", jump_tol=DEFAULT_TO
         How the generated flow map and guards (the solver's hot path) pass states, inputs and
         outputs: numpy arrays (default), or Python lists of floats, which for small blocks
         written on floats roughly halves the cost of a call (numpy's per-call overhead
-        dominates at a few dozen states). In ``"list"`` mode every block's functions get lists
-        in the hot path and arrays elsewhere (jumps, ``inputs``, ``outputs``), so they must
-        accept any sequence; outputs must return lists, flow maps any sequence of floats.
+        dominates at a few dozen states). Blocks made with ``HybridSubsystem(..., lists=True)``
+        then get lists in the hot path and arrays elsewhere (jumps, ``inputs``, ``outputs``), so
+        they must accept any sequence, and their outputs must return lists; other blocks (the
+        ready-made ones among them) keep getting arrays, converted for them.
 
     Returns
     -------

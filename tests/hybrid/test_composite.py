@@ -419,3 +419,53 @@ class TestDocs:
         assert blocks, "docs/composite.md has no python example"
         for code in blocks:
             exec(compile(code, str(DOCS), "exec"), {})
+
+
+class TestListSignals:
+    """signals='list': the same solution as arrays, blocks written on lists of floats."""
+
+    @staticmethod
+    def blocks(as_list):
+        def seq(v):
+            return v if type(v) is list else v.tolist()
+
+        def plant_f(x, u):
+            x, u = seq(x), seq(u)
+            return [x[1], -2.0 * x[0] - 0.3 * x[1] + u[0]]
+
+        def ctrl_out(x, u):
+            u = seq(u)
+            y = [-1.5 * u[0] - 0.8 * u[1]]
+            return y if as_list else np.array(y)
+
+        def plant_out(x):
+            y = seq(x)
+            return y if as_list else np.array(y)
+
+        plant = HybridSubsystem(plant_f, None, output=plant_out, state_dim=2, input_dim=1, output_dim=2,
+                                name="plant", lists=True)
+        ctrl = HybridSubsystem(None, None, output=ctrl_out, state_dim=0, input_dim=2, output_dim=1,
+                               name="ctrl", feedthrough=True, lists=True)
+        hold = zero_order_hold(0.1, 1, name="zoh")
+        return [plant, ctrl, hold]
+
+    def test_same_solution_as_arrays(self):
+        conn = {"ctrl.u": "plant.y", "zoh.u": "ctrl.y", "plant.u": "zoh.y[0:1]"}
+        a = connect(self.blocks(False), conn)
+        b = connect(self.blocks(True), conn, signals="list")
+        assert "xl = x.tolist()" in b.source and "xl = x.tolist()" not in a.source
+        assert "_L(_h2(" in b.source          # the ready-made hold keeps arrays, converted for it
+        x0 = a.initial_state(plant=[1.0, 0.0], zoh=[0.0, 0.1])
+        sa = hybrid.solve(a, x0, (0.0, 3.0), rtol=1e-10, atol=1e-12)
+        sb = hybrid.solve(b, x0, (0.0, 3.0), rtol=1e-10, atol=1e-12)
+        assert sa.jump_count == sb.jump_count == 30
+        assert np.array_equal(sa.jump_times, sb.jump_times)
+        assert np.allclose(sa.x_final, sb.x_final, rtol=0, atol=1e-14)
+
+    def test_list_mode_wants_list_outputs(self):
+        conn = {"ctrl.u": "plant.y", "zoh.u": "ctrl.y", "plant.u": "zoh.y[0:1]"}
+        loop = connect(self.blocks(False), conn, signals="list")
+        with pytest.raises(ValueError, match="signals='list' the output must return a list"):
+            hybrid.solve(loop, loop.initial_state(plant=[1.0, 0.0], zoh=[0.0, 0.1]), (0.0, 1.0))
+        with pytest.raises(ValueError, match="signals must be 'array' or 'list'"):
+            connect(self.blocks(True), conn, signals="tuple")
