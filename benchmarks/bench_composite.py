@@ -88,10 +88,10 @@ def main():
         sc, sf = hybrid.solve(Hc, xc, (0.0, 10.0), **kw), hybrid.solve(Hf, xf, (0.0, 10.0), **kw)
         assert sc.jump_count == sf.jump_count
         rows.append((f"solve 10 s, rtol={rtol:g} (ms)", tc * 1e3, tf * 1e3, tc / tf))
-        rows.append((f"  steps / flow-map calls", f"{sc.nsteps}/{sc.nfev}", f"{sf.nsteps}/{sf.nfev}", None))
+        rows.append(("  steps / flow-map calls", f"{sc.nsteps}/{sc.nfev}", f"{sf.nsteps}/{sf.nfev}", None))
         tc = tc / sc.nfev
         tf = tf / sf.nfev
-        rows.append((f"  solve time per flow-map call (us)", tc * 1e6, tf * 1e6, tc / tf))
+        rows.append(("  solve time per flow-map call (us)", tc * 1e6, tf * 1e6, tc / tf))
 
     w = max(len(r[0]) for r in rows)
     print(f"{'':{w}}  {'composite':>10}  {'flat':>10}  {'ratio':>6}")

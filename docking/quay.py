@@ -92,7 +92,7 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import math
-from typing import Optional, Tuple
+from typing import Tuple
 
 import numpy as np
 

@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from docking.errors import ConfigError, check_positive, check_range, check_triple
+from docking.errors import check_positive, check_range, check_triple
 
 __all__ = [
     "DEFAULT_OMEGA_N",

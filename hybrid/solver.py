@@ -52,7 +52,6 @@ Blow-up and failure
 from __future__ import annotations
 
 import math
-import time as _time
 from collections import deque
 
 import numpy as np

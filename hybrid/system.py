@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .sets import Set, as_set, everywhere, nowhere, normalize_callable
+from .sets import as_set, everywhere, nowhere, normalize_callable
 
 __all__ = ["HybridSystem"]
 

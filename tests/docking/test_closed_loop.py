@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from docking import closed_loop, metrics, scenario
+from docking import closed_loop, scenario
 from docking.api import run
 from hybrid import TerminationCause
 from hybrid.testing import check_flows_in_flow_set, check_jumps, check_time_domain

@@ -14,7 +14,6 @@ from docking.wind import (
     RHO_AIR,
     CurrentParams,
     Wind,
-    WindageParams,
     WindParams,
     calibrate_windage,
     current_velocity_ned,

@@ -1,6 +1,5 @@
 import math
 
-import numpy as np
 import pytest
 
 from hybrid.sets import DEFAULT_TOL, Intersection, Sublevel, Superlevel, Union, as_set, everywhere, nowhere

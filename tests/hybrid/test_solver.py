@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-import hybrid
 from hybrid import HybridSystem, TerminationCause, solve
 from hybrid.sets import Sublevel, Superlevel, everywhere, nowhere
 from hybrid.testing import check_solution
