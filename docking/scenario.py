@@ -132,7 +132,7 @@ _DIM = {
 # ------------------------------------------------------------------------------------------
 def _num(key, v, lo=-math.inf, hi=math.inf, lo_open=False, unit=""):
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(key, f"must be a number{_u(unit)}, got {v!r}")
+        raise ConfigError(key, f"must be a number{f' ({unit})' if unit else ''}, got {v!r}")
     v = float(v)
     if not math.isfinite(v):
         raise ConfigError(key, f"must be finite, got {v!r}")
