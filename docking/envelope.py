@@ -526,6 +526,15 @@ class EnvelopeResult:
             Path(path).write_text(text)
         return text
 
+    def _direction_table(self, cell, align):
+        """Markdown rows of a direction x method table, one ``cell(row)`` each, and a blank line."""
+        out = ["| from (deg) | " + " | ".join(f"`{m}`" for m in self.methods) + " |",
+               "|---:|" + align * len(self.methods)]
+        for d in self.directions:
+            out.append(f"| {d:g} | " + " | ".join(cell(self.row(m, d)) for m in self.methods) + " |")
+        out.append("")
+        return out
+
     def to_markdown(self, path=None):
         L = []
         op = OPERATIONS.get(self.operation)
@@ -538,25 +547,10 @@ class EnvelopeResult:
                  f"{gust}. Cell: time-domain / quasi-static (force balance). `>=` succeeds at the top of "
                  f"the range, `<` fails at the bottom. {self.runs_total} runs ({self.runs_executed} new), "
                  f"{self.rounds} rounds.\n")
-        L.append("| from (deg) | " + " | ".join(f"`{m}`" for m in self.methods) + " |")
-        L.append("|---:|" + "---:|" * len(self.methods))
-        for d in self.directions:
-            cells = []
-            for m in self.methods:
-                r = self.row(m, d)
-                cells.append(f"{_cell(r)} / {_g(r.quasi_static, 2, top=3 * self.speeds[1])}")
-            L.append(f"| {d:g} | " + " | ".join(cells) + " |")
-        L.append("")
+        top = 3 * self.speeds[1]
+        L += self._direction_table(lambda r: f"{_cell(r)} / {_g(r.quasi_static, 2, top=top)}", "---:|")
         L.append("Criterion failed at the first failing speed (time domain) / balance that fails (quasi-static):\n")
-        L.append("| from (deg) | " + " | ".join(f"`{m}`" for m in self.methods) + " |")
-        L.append("|---:|" + "---|" * len(self.methods))
-        for d in self.directions:
-            cells = []
-            for m in self.methods:
-                r = self.row(m, d)
-                cells.append(f"{r.limited_by or '-'} / {r.quasi_static_limit or '-'}")
-            L.append(f"| {d:g} | " + " | ".join(cells) + " |")
-        L.append("")
+        L += self._direction_table(lambda r: f"{r.limited_by or '-'} / {r.quasi_static_limit or '-'}", "---|")
         L.append("| method | worst direction (deg) | worst U10 | mean U10 | quasi-static worst | "
                  "monotonicity violations |")
         L.append("|---|---:|---:|---:|---:|---:|")

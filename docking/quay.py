@@ -117,6 +117,17 @@ FENDER_DESIGN = {"L_pp": 59.13, "speed": 0.3, "deflection": 0.5, "damping_ratio"
 
 _finite = check_finite
 
+
+def _pair(field, value, what):
+    """Two finite numbers, or ConfigError naming the field."""
+    try:
+        pt = tuple(value)
+    except TypeError:
+        raise ConfigError(field, f"must be {what}, got {value!r}") from None
+    if len(pt) != 2:
+        raise ConfigError(field, f"must be {what}, got {value!r}")
+    return tuple(_finite(field, x) for x in pt)
+
 #: Hysteresis of the position transitions (arrive, exit), as a fraction of L_pp (0.2 um for cs3).
 #: It must exceed the solver's membership tolerance on guard values (hybrid.sets.DEFAULT_TOL =
 #: 1e-9), or a state resting at the hysteresis counts as "in D" and jumps again at once.
@@ -146,21 +157,9 @@ class Wall:
         self._validate("quay.wall")
 
     def _validate(self, name):
-        try:
-            pt = tuple(self.point)
-        except TypeError:
-            raise ConfigError(f"{name}.point", f"must be (N, E) in m, got {self.point!r}") from None
-        if len(pt) != 2:
-            raise ConfigError(f"{name}.point", f"must be (N, E) in m, got {self.point!r}")
-        object.__setattr__(self, "point", tuple(_finite(f"{name}.point", x) for x in pt))
+        object.__setattr__(self, "point", _pair(f"{name}.point", self.point, "(N, E) in m"))
         object.__setattr__(self, "beta", _finite(f"{name}.beta", self.beta))
-        try:
-            off = tuple(self.offset)
-        except TypeError:
-            raise ConfigError(f"{name}.offset", f"must be (x, y) in m, got {self.offset!r}") from None
-        if len(off) != 2:
-            raise ConfigError(f"{name}.offset", f"must be (x, y) in m, got {self.offset!r}")
-        object.__setattr__(self, "offset", tuple(_finite(f"{name}.offset", x) for x in off))
+        object.__setattr__(self, "offset", _pair(f"{name}.offset", self.offset, "(x, y) in m"))
 
     def penetration(self, eta):
         """p [m] (> 0 past the wall) of the contact point at pose ``eta``."""
