@@ -6,6 +6,7 @@
     docking run NAME|FILE.toml [--set KEY=VALUE]... [--json] [--plot FILE.png] [--animate FILE.gif]
     docking reproduce [--out DIR]
     docking envelope [NAME] [--methods ...] [--out DIR] ...
+    docking campaign FILE.toml [--db FILE] [--workers N | --dask-local N | --scheduler ADDR]
 
 A bad scenario, key or value exits with code 2 and one line naming the key and
 what is allowed.
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from .errors import ConfigError
@@ -94,6 +96,22 @@ def cmd_reproduce(args):
     return 0
 
 
+def cmd_campaign(args):
+    from .campaign import Campaign, load_results, run_campaign
+    camp = Campaign.from_toml(args.file)
+    db = args.db or os.path.splitext(args.file)[0] + ".db"
+    summary = run_campaign(camp, db, workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local,
+                           progress=not args.no_progress, retry_errors=args.retry_errors)
+    print(summary)
+    rows = load_results(db, keys=summary.keys)
+    failed = [r for r in rows if r["status"] != "ok"]
+    for r in failed[:10]:
+        print(f"  {r['status']}: {r['params']}: {r.get('failure') or r.get('error')}")
+    if len(failed) > 10:
+        print(f"  ... and {len(failed) - 10} more (docking.campaign.load_results({db!r}))")
+    return 0
+
+
 def cmd_envelope(args):
     from .envelope import cli_envelope
     return cli_envelope(args)
@@ -115,6 +133,16 @@ def build_parser():
     rp.add_argument("--out", default="out/reproduction", help="folder for the figures (default out/reproduction)")
     rp.add_argument("--docs", default="docs/reproduction.md", help="Markdown report (default docs/reproduction.md)")
     rp.set_defaults(func=cmd_reproduce)
+    c = sub.add_parser("campaign", help="run a campaign file (grid or seeded samples of scenario keys)")
+    c.add_argument("file", metavar="FILE.toml", help="campaign file (docs/campaigns.md)")
+    c.add_argument("--db", help="SQLite results file (default: FILE.db beside the campaign)")
+    g = c.add_mutually_exclusive_group()
+    g.add_argument("--workers", type=int, help="local worker processes (default: one per CPU; 0 = in-process)")
+    g.add_argument("--dask-local", type=int, metavar="N", help="run on a Dask LocalCluster of N workers")
+    g.add_argument("--scheduler", metavar="ADDRESS", help="run on the Dask scheduler at ADDRESS")
+    c.add_argument("--retry-errors", action="store_true", help="run again the runs that raised")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.set_defaults(func=cmd_campaign)
     e = sub.add_parser("envelope", help="capability envelope over wind speed and direction")
     try:
         from .envelope import add_arguments

@@ -60,3 +60,15 @@ def test_run_human_summary_and_plot(tmp_path, capsys):
     from PIL import Image
     with Image.open(png) as im:
         assert im.size[0] > 800
+
+
+def test_campaign_command_runs_and_resumes(tmp_path, capsys):
+    f = tmp_path / "tiny.toml"
+    f.write_text('[campaign]\nbase = "s1_unb1_reset05"\nname = "tiny"\n\n[[axis]]\nkey = "wind.speed"\n'
+                 'values = [0.0, 1.0]\n\n[fixed]\n"sim.t_end" = 240.0\n')
+    assert main(["campaign", str(f), "--workers", "0", "--no-progress"]) == 0
+    first = capsys.readouterr().out
+    assert first.startswith("2 runs: 0 skipped") and "2 done" in first
+    assert (tmp_path / "tiny.db").exists()
+    assert main(["campaign", str(f), "--workers", "0", "--no-progress"]) == 0
+    assert capsys.readouterr().out.startswith("2 runs: 2 skipped")
