@@ -28,7 +28,7 @@ import math
 import types
 from typing import Mapping
 
-from .errors import ConfigError, check_choice, check_positive
+from .errors import ConfigError, check_choice, check_positive, check_triple
 
 __all__ = ["ThrusterParams", "GeneralisedThrust", "saturate", "lag_rate", "froude_scale", "preset",
            "PRESETS"]
@@ -61,16 +61,7 @@ class ThrusterParams:
             raise ConfigError("thrusters.tau_max", f"must be 3 numbers (N, N, N m), got {len(tm)}")
         units = ("N", "N", "N m")
         tm = tuple(check_positive(f"thrusters.tau_max[{i}]", x, units[i]) for i, x in enumerate(tm))
-        T = self.time_constant
-        if isinstance(T, (int, float)) and not isinstance(T, bool):
-            T = (T, T, T)
-        try:
-            T = tuple(T)
-        except TypeError:
-            raise ConfigError("thrusters.time_constant", f"must be a number or 3 numbers (s), got {T!r}") from None
-        if len(T) != 3:
-            raise ConfigError("thrusters.time_constant", f"must be a number or 3 numbers (s), got {len(T)}")
-        T = tuple(check_positive(f"thrusters.time_constant[{i}]", x, "s") for i, x in enumerate(T))
+        T = check_triple("thrusters.time_constant", self.time_constant, check_positive, unit="s")
         object.__setattr__(self, "tau_max", tm)
         object.__setattr__(self, "time_constant", T)
         object.__setattr__(self, "sources", types.MappingProxyType(dict(self.sources)))
