@@ -125,6 +125,9 @@ class DPGains:
     def __post_init__(self):
         for name in ("Kp", "Kd", "Ki", "M", "D"):
             object.__setattr__(self, name, _matrix3(f"control.{name}", getattr(self, name)))
+        # the five matrices row by row in one flat tuple, read by dp_terms' unrolled products
+        object.__setattr__(self, "_flat", tuple(v for name in ("Kp", "Kd", "Ki", "M", "D")
+                                                for row in getattr(self, name) for v in row))
 
 
 def dp_gains(M, D, omega_n=DEFAULT_DP_OMEGA_N, zeta=DEFAULT_DP_ZETA, method="fossen"):
@@ -254,10 +257,14 @@ def dp_terms(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):
     zx = c * z[0] + s * z[1]
     zy = -s * z[0] + c * z[1]
     zr = z[2]
-    kp = _mv(gains.Kp, ex, ey, ep)
-    kd = _mv(gains.Kd, nx, ny, nr)
-    ki = _mv(gains.Ki, zx, zy, zr)
-    tau_pid = (-kp[0] - kd[0] - ki[0], -kp[1] - kd[1] - ki[1], -kp[2] - kd[2] - ki[2])
+    # the products Kp e~, Kd nu~, Ki R^T z, M nu_d', D nu_d written out (the same sums as _mv, in the
+    # same order: this is the closed loop's hottest function)
+    (p0, p1, p2, p3, p4, p5, p6, p7, p8, d0, d1, d2, d3, d4, d5, d6, d7, d8,
+     i0, i1, i2, i3, i4, i5, i6, i7, i8, m0, m1, m2, m3, m4, m5, m6, m7, m8,
+     q0, q1, q2, q3, q4, q5, q6, q7, q8) = gains._flat
+    tau_pid = (-(p0 * ex + p1 * ey + p2 * ep) - (d0 * nx + d1 * ny + d2 * nr) - (i0 * zx + i1 * zy + i2 * zr),
+               -(p3 * ex + p4 * ey + p5 * ep) - (d3 * nx + d4 * ny + d5 * nr) - (i3 * zx + i4 * zy + i5 * zr),
+               -(p6 * ex + p7 * ey + p8 * ep) - (d6 * nx + d7 * ny + d8 * nr) - (i6 * zx + i7 * zy + i8 * zr))
     if not feedforward:
         return tau_pid, (0.0, 0.0, 0.0)
     # nu_d' = R^T eta_d'' - S(r) R^T eta_d'
@@ -265,9 +272,9 @@ def dp_terms(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):
     adx = c * eta_d_ddot[0] + s * eta_d_ddot[1] + r * vdy
     ady = -s * eta_d_ddot[0] + c * eta_d_ddot[1] - r * vdx
     adr = eta_d_ddot[2]
-    m = _mv(gains.M, adx, ady, adr)
-    d = _mv(gains.D, vdx, vdy, vdr)
-    return tau_pid, (m[0] + d[0], m[1] + d[1], m[2] + d[2])
+    return tau_pid, ((m0 * adx + m1 * ady + m2 * adr) + (q0 * vdx + q1 * vdy + q2 * vdr),
+                     (m3 * adx + m4 * ady + m5 * adr) + (q3 * vdx + q4 * vdy + q5 * vdr),
+                     (m6 * adx + m7 * ady + m8 * adr) + (q6 * vdx + q7 * vdy + q8 * vdr))
 
 
 def dp_control(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):

@@ -503,6 +503,7 @@ class CompositeSystem(HybridSystem):
         self._lists = False          # True while generating the hot-path functions in list mode
         self.subsystems = subs
         self.jump_tol = float(jump_tol)
+        self._jumpers_memo = None          # (key, answer) of the last _jumpers call
         self._by_name = by_name
         N = len(subs)
 
@@ -781,19 +782,32 @@ class CompositeSystem(HybridSystem):
         fn, how, _ = self._guard_info[(k, which)]
         return float(fn(xk) if how == 1 else fn(xk, uk) if how == 2 else fn(xk, uk, t))
 
-    def _jump(self, x, t, j):
+    def _jumpers(self, x, t, j, tol):
+        """``(inputs, jumpers)`` at ``x``: every subsystem's input and the subsystems that jump (in
+        their own D within ``tol``; if none is, those nearest to it). :meth:`_jump` and
+        :meth:`jump_label` share it, and the last answer is kept, so the solver's label of a jump
+        does not evaluate the inputs and guards a second time: :meth:`_jump` keeps its answer and
+        the next :meth:`jump_label` call takes it (only if at the same ``x, t, j, tol``)."""
+        x = np.asarray(x, dtype=float)
+        key = (x.tobytes(), float(t), int(j), float(tol))
+        memo, self._jumpers_memo = self._jumpers_memo, None
+        if memo is not None and memo[0] == key:
+            return memo[1]
         subs = self.subsystems
         us = self._all_inputs_fn(x, t, j)
-        values = []
-        for k in self._d_parts:
-            if subs[k].jump_set.constant is True:
-                values.append(-math.inf)
-            else:
-                values.append(self._sub_guard(k, "jump", x[self._slices[k]], us[k], t))
-        jumpers = [k for k, v in zip(self._d_parts, values) if v <= self.jump_tol]
+        values = [-math.inf if subs[k].jump_set.constant is True else
+                  self._sub_guard(k, "jump", x[self._slices[k]], us[k], t) for k in self._d_parts]
+        jumpers = [k for k, v in zip(self._d_parts, values) if v <= tol]
         if not jumpers and values:
             vmin = min(values)
-            jumpers = [k for k, v in zip(self._d_parts, values) if v <= vmin + self.jump_tol]
+            jumpers = [k for k, v in zip(self._d_parts, values) if v <= vmin + tol]
+        return us, jumpers
+
+    def _jump(self, x, t, j):
+        subs = self.subsystems
+        us, jumpers = self._jumpers(x, t, j, self.jump_tol)
+        xa = np.asarray(x, dtype=float)
+        self._jumpers_memo = ((xa.tobytes(), float(t), int(j), self.jump_tol), (us, jumpers))
         out = np.array(x, dtype=float)
         for k in jumpers:
             s, sl, c = subs[k], self._slices[k], self._counters[k]
@@ -817,14 +831,8 @@ class CompositeSystem(HybridSystem):
         """
         x = np.asarray(x, dtype=float)
         tol = self.jump_tol if tol is None else tol
-        us = self._all_inputs_fn(x, t, j)
+        us, jumpers = self._jumpers(x, t, j, tol)
         subs = self.subsystems
-        values = [-math.inf if subs[k].jump_set.constant is True else
-                  self._sub_guard(k, "jump", x[self._slices[k]], us[k], t) for k in self._d_parts]
-        jumpers = [k for k, v in zip(self._d_parts, values) if v <= tol]
-        if not jumpers and values:
-            vmin = min(values)
-            jumpers = [k for k, v in zip(self._d_parts, values) if v <= vmin + tol]
         parts = []
         for k in jumpers:
             s = subs[k]

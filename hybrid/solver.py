@@ -717,7 +717,7 @@ class _Run:
 
         def fun(t, y):
             # scipy's step loop never ends once its step size or trial state is NaN/inf: stop it here
-            if not isfinite(t) or not (all(map(isfinite, y.tolist())) if small_n else np.isfinite(y).all()):
+            if not isfinite(t) or not (all(map(isfinite, y.tolist())) if small_n else _finite(y)):
                 raise _NonFinite(t, y.copy(), "the ODE solver's trial time or state became non-finite "
                                               f"(t={float(t)!r})")
             try:
@@ -735,7 +735,7 @@ class _Run:
             if small_n:
                 if not all(map(isfinite, out.tolist())):
                     raise _NonFinite(t, y.copy(), f"the flow map returned {out.tolist()}")
-            elif not np.isfinite(out).all():
+            elif not _finite(out):
                 raise _NonFinite(t, y.copy(), f"the flow map returned {out.tolist()}")
             return out
 
@@ -782,7 +782,7 @@ class _Run:
                 if solver.status == "failed":
                     return self._end("failed", solver.t, solver.y, x0, j, msg)
                 t_old, t_new, y_new = solver.t_old, solver.t, solver.y
-                if not (all(map(isfinite, y_new.tolist())) if small_n else np.isfinite(y_new).all()):
+                if not (all(map(isfinite, y_new.tolist())) if small_n else _finite(y_new)):
                     return self._end("nonfinite", t_old, seg_x[-1], x0, j, "the ODE step returned a non-finite state")
                 h = t_new - t_old
                 if h > h_big:
@@ -951,6 +951,12 @@ class _Run:
         else:
             xe = seg_x[-1]
         return outcome, te, xe, None
+
+
+def _finite(v):
+    """Every entry of the float vector ``v`` is finite: its sum of squares is finite (a NaN or inf
+    makes it NaN or inf), else the exact test (squares of huge finite entries overflow)."""
+    return math.isfinite(v @ v) or bool(np.isfinite(v).all())
 
 
 def _illinois(g, a, b, ga, gb, xtol, crossed=True):
