@@ -29,7 +29,10 @@ Events
     instant is located on the step's dense output by the Illinois variant of
     regula falsi to two ulps of t (the point nearest the root; for leaving C
     one that has left). A jump happens because the event fired, even if the
-    located state sits 1e-15 on the wrong side of the boundary.
+    located state sits 1e-15 on the wrong side of the boundary; but never
+    from a point outside D by more than ``set_tol``: where the D guard steps
+    across zero (a flow map or guard switched by a clock *state*, an ulp away
+    from the solver's t), the point on D's side of the step is taken.
 Half-open triggering
     After a jump the new state re-enters D at once only if it is inside D by
     more than ``set_tol``, or if the jump itself moved it onto D's boundary
@@ -942,7 +945,7 @@ class _Run:
         gb = gfun(tb)
         if gb == 0.0:
             return tb
-        return _illinois(gfun, ta, tb, ga, gb, 2 * math.ulp(max(abs(ta), abs(tb))), crossed=rising)
+        return _illinois(gfun, ta, tb, ga, gb, 2 * math.ulp(max(abs(ta), abs(tb))), crossed=rising, tol=self.tol)
 
     def _stop(self, outcome, te, ev, seg_t, seg_x):
         xe = np.asarray(ev(te), dtype=float)
@@ -959,12 +962,15 @@ def _finite(v):
     return math.isfinite(v @ v) or bool(np.isfinite(v).all())
 
 
-def _illinois(g, a, b, ga, gb, xtol, crossed=True):
+def _illinois(g, a, b, ga, gb, xtol, crossed=True, tol=math.inf):
     """The crossing of ``g`` in ``(a, b]``: the Illinois variant of regula falsi on a bracket.
 
     ``g(a)`` is on the side the flow comes from, ``g(b)`` on the other (or zero). Returns a
     point within ``xtol`` of the crossing: with ``crossed`` one on ``b``'s side (the state
-    there has crossed), otherwise the candidate with the smallest ``|g|``. Superlinear on
+    there has crossed), otherwise the candidate with the smallest ``|g|`` among those on
+    ``b``'s side and those on ``a``'s side within ``tol`` of zero (a guard that jumps across
+    zero, e.g. where the flow map steps in t, is located on ``b``'s side: the point on the other
+    side of the step is not in the set by the membership tolerance). Superlinear on
     smooth guards; about as many evaluations as Brent's method to this tolerance (~24 per
     event on the bouncing ball) but without scipy's per-call wrapper, and unbiased where
     ``brentq`` plus a one-sided nudge biased every event by an ulp of t. A bisection step
@@ -1002,10 +1008,10 @@ def _illinois(g, a, b, ga, gb, xtol, crossed=True):
             gc = g(c)
             if gc == 0.0:
                 return c
-            if (gc > 0.0) == b_pos or not crossed:
+            if (gc > 0.0) == b_pos or (not crossed and abs(gc) <= tol):
                 if abs(gc) < gbest or (gc > 0.0) == b_pos and best is b and abs(gc) <= gbest:
                     best, gbest = c, abs(gc)
-    if not crossed and abs(ga) < gbest:
+    if not crossed and abs(ga) < gbest and abs(ga) <= tol:
         best = a
     return best
 
