@@ -103,11 +103,62 @@ def main():
     print(f"median real-time factor over the thesis cases: {np.median(rows):.0f} x")
     print()
     accuracy(rep)
+    print()
+    solver_levers(rep)
 
 
 #: metrics compared with the tight-tolerance reference (switch times and the judged values)
 ACCURACY_KEYS = ("berthing_time", "first_contact_time", "unberthing_start", "clear_time", "handover_time",
                  "impact_speed", "max_bounce", "final_pose_error")
+
+
+SWITCH_KEYS = ACCURACY_KEYS[:5]
+
+
+def _deviations(m, mr):
+    out = {}
+    for k in ACCURACY_KEYS:
+        a, b = m.get(k), mr.get(k)
+        if a is not None and b is not None:
+            out[k] = (abs(a - b) / max(abs(b), 1e-12), abs(a - b))
+    return out
+
+
+def solver_levers(rep=3, name="s2_unb2_sw1_ff"):
+    """Solver settings weighed for the 50 ms target (issue 12): CPU time against the scenario's
+    default in the same run, and the deviation from an rtol 1e-10 reference."""
+    from docking import metrics
+    cfg = scenario.load(name)
+    loop = closed_loop.build(cfg)
+    ref = loop.solve(rtol=1e-10, atol=1e-12)
+    mr = metrics.compute(loop, ref)
+    names = loop.state_names
+    thrust = [names.index(f"plant.tau_{c}") for c in "XYN"]
+    atol_thrust = np.full(len(names), float(cfg["sim"]["atol"]))
+    atol_thrust[thrust] = 1e-5
+    rows = [("default (RK45, event_scan 4)", {}),
+            ("event_scan 0 (no interior scan)", {"event_scan": 0}),
+            ("RK23", {"method": "RK23"}),
+            ("DOP853", {"method": "DOP853"}),
+            ("thrust states atol 1e-5 N", {"atol": atol_thrust})]
+    print(f"solver settings weighed ({name}, CPU time best of {rep}; deviations from rtol 1e-10)")
+    print(f"  {'setting':34s} {'CPU ms':>7s} {'x default':>9s} {'steps':>6s} {'nfev':>6s} {'switch dev':>10s} "
+          f"{'worst dev':>10s}  worst metric")
+    base = None
+    for label, kw in rows:
+        best = np.inf
+        for _ in range(rep):
+            t0 = time.process_time()
+            sol = loop.solve(**kw)
+            best = min(best, time.process_time() - t0)
+        base = base or best
+        d = _deviations(metrics.compute(loop, sol), mr)
+        sw = max(d[k][0] for k in SWITCH_KEYS if k in d)
+        wk = max(d, key=lambda k: d[k][0])
+        print(f"  {label:34s} {best * 1e3:7.1f} {base / best:8.2f}x {sol.nsteps:6d} {sol.nfev:6d} {sw:10.1e} "
+              f"{d[wk][0]:10.1e}  {wk}")
+    print("  (x default > 1 is faster; event_scan 0 gives up the double-crossing and grazing scan, so it is "
+          "not the default)")
 
 
 def accuracy(rep=3, name="s2_unb2_sw1_ff"):
@@ -124,17 +175,18 @@ def accuracy(rep=3, name="s2_unb2_sw1_ff"):
     print(f"one thesis case ({name}, {T:.0f} s): {wall * 1e3:.0f} ms wall, {T / wall:.0f} x real time "
           f"(target <= 50 ms, >= 8,000 x); reference rtol 1e-10/atol 1e-12: {wall_ref:.2f} s "
           f"({wall_ref / wall:.0f} x the default solve)")
-    print(f"  {'metric':22s} {'default':>14s} {'reference':>14s} {'rel. dev.':>10s}")
-    worst = 0.0
+    print(f"  {'metric':22s} {'default':>14s} {'reference':>14s} {'rel. dev.':>10s} {'abs. dev.':>10s}")
+    d = _deviations(m, mr)
     for k in ACCURACY_KEYS:
         a, b = m.get(k), mr.get(k)
-        if a is None or b is None:
+        if k not in d:
             print(f"  {k:22s} {str(a):>14s} {str(b):>14s}")
             continue
-        dev = abs(a - b) / max(abs(b), 1e-12)
-        worst = max(worst, dev)
-        print(f"  {k:22s} {a:14.8g} {b:14.8g} {dev:10.2e}")
-    print(f"  worst relative deviation {worst:.2e} (target 1e-6 at the default tolerance)")
+        print(f"  {k:22s} {a:14.8g} {b:14.8g} {d[k][0]:10.2e} {d[k][1]:10.2e}")
+    sw = max(d[k][0] for k in SWITCH_KEYS if k in d)
+    worst = max(v[0] for v in d.values())
+    print(f"  worst relative deviation: switch times {sw:.2e}, all metrics {worst:.2e} (target 1e-6 at the "
+          "default tolerance)")
 
 
 if __name__ == "__main__":
