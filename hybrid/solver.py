@@ -770,6 +770,7 @@ class _Run:
         else:
             ga = gb = None
         h_big, small = 0.0, 0
+        vd_prev = None          # the D guard at the last sample (known: _locate need not evaluate it again)
         solver_ok = True
         try:
             while True:
@@ -831,6 +832,7 @@ class _Run:
                         te = None
                         if check_d:
                             vd = hd(yi, ti, j)
+                            vd_at_prev, vd_prev = vd_prev, vd
                             if d_outside:
                                 if vd <= 0.0:
                                     if self.priority == "jump" or self._coin():
@@ -864,7 +866,7 @@ class _Run:
                                     return self._stop(_F_LEAVE_C, tc, ev, seg_t, seg_x)
                             return self._stop(_F_ENTER_D, te, ev, seg_t, seg_x)
                         if d_cross:
-                            te = self._locate(hd, ev, t_prev, ti, j, rising=False)
+                            te = self._locate(hd, ev, t_prev, ti, j, rising=False, ga=vd_at_prev, gb=vd)
                             if c_cross and hc(ev(te), te, j) > self.tol:
                                 tc = self._locate(hc, ev, t_prev, te, j, rising=True)
                                 if tc < te:      # left C before reaching D
@@ -920,12 +922,14 @@ class _Run:
             return tm
         return None
 
-    def _locate(self, h, ev, ta, tb, j, rising):
-        """Time in (ta, tb] where guard ``h`` along ``ev`` crosses 0 (rising: from <= 0 to > 0)."""
+    def _locate(self, h, ev, ta, tb, j, rising, ga=None, gb=None):
+        """Time in (ta, tb] where guard ``h`` along ``ev`` crosses 0 (rising: from <= 0 to > 0).
+
+        ``ga``, ``gb``: the guard at ``ta`` and ``tb`` where the scan has evaluated it already."""
 
         def gfun(s):
             return float(h(ev(s), s, j))
-        ga = gfun(ta)
+        ga = gfun(ta) if ga is None else float(ga)
         if (rising and ga >= 0.0) or (not rising and ga <= 0.0):
             # Only at a flow's start, which sits on the boundary (within tolerance): does the
             # flow cross at once, or move inside first and cross later in this interval?
@@ -942,7 +946,8 @@ class _Run:
                 hi = tn
             if not found:
                 return ta          # it crosses at once
-        gb = gfun(tb)
+            gb = None
+        gb = gfun(tb) if gb is None else float(gb)
         if gb == 0.0:
             return tb
         return _illinois(gfun, ta, tb, ga, gb, 2 * math.ulp(max(abs(ta), abs(tb))), crossed=rising, tol=self.tol)
