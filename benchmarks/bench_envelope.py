@@ -17,7 +17,11 @@ the shared prefix only, and both (the default): wall, runs/s, CPU-s per run (the
 rusage), the 1,000-run time projected from runs/s, the largest worker's RSS, whether the
 envelope (speed and first failing speed per pair) is identical to the baseline's; then the
 memory of one run (tracemalloc peak).
-``--skip-real`` / ``--skip-fake`` leave a part out.
+``--skip-real`` / ``--skip-fake`` leave a part out. With ``--workers 2`` part 2 adds the default
+levers on 1 worker (the throughput curve over workers).
+
+Part 3 (``--figure``): the README figure's whole envelope (5 methods x 36 directions, tol 0.1 m/s),
+levers on, and with ``--figure-baseline`` also off, measured in the same run.
 """
 
 from __future__ import annotations
@@ -56,6 +60,8 @@ def main(argv=None):
     ap.add_argument("--skip-real", action="store_true")
     ap.add_argument("--skip-fake", action="store_true")
     ap.add_argument("--no-dask", action="store_true")
+    ap.add_argument("--figure", action="store_true", help="part 3: the README figure's whole envelope (~600 runs)")
+    ap.add_argument("--figure-baseline", action="store_true", help="part 3 also with the levers off (baseline)")
     a = ap.parse_args(argv)
     print(f"CPUs available: {len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()}")
 
@@ -83,6 +89,32 @@ def main(argv=None):
 
     if not a.skip_real:
         real(a)
+    if a.figure:
+        figure(a)
+
+
+#: The README's unberthing rose (docs/envelopes.md): 5 methods x 36 directions, tol 0.1 m/s.
+FIGURE = dict(base=BASE, directions_deg=[float(d) for d in range(0, 360, 10)],
+              methods="UNB1:0.5,UNB1:0.1,UNB1:adaptive,UNB2:SW1,UNB2:SW1:ff", speeds=(0.0, 6.0), tol=0.1,
+              check_below=0)
+
+
+def figure(a):
+    """Part 3: the README figure's whole envelope, levers on (and off with --figure-baseline)."""
+    print(f"\n3) the README figure's envelope (5 methods x 36 directions, unberthing, tol 0.1 m/s, "
+          f"{a.workers} local workers)")
+    print(f"{'levers':30s} {'runs':>5s} {'rounds':>6s} {'wall s':>7s} {'runs/s':>7s} {'CPU-s/run':>9s} "
+          f"{'1,000 runs':>10s} {'x base':>7s}")
+    rows = [("both (default)", dict(settle=True, share_prefix=True))]
+    if a.figure_baseline:
+        rows.insert(0, ("off (full runs, baseline)", dict(settle=False, share_prefix=False)))
+    base = None
+    for name, lev in rows:
+        res, wall, cpu, _ = _timed_cpu(**FIGURE, workers=a.workers, **lev)
+        n = res.runs_total
+        base = base or wall
+        print(f"{name:30s} {n:5d} {res.rounds:6d} {wall:7.1f} {n / wall:7.2f} {cpu / max(n, 1):9.3f} "
+              f"{1000 * wall / n:9.0f}s {base / wall:6.2f}x")
 
 
 def _cpu_children():
@@ -123,9 +155,12 @@ def real(a):
                ("both (default)", dict(settle=True, share_prefix=True))]
     if a.quick:
         configs = [configs[0], configs[-1]]
+    if a.workers > 1:
+        # the throughput curve over workers: the default levers on 1 worker beside the rows above
+        configs.append(("both, 1 worker", dict(settle=True, share_prefix=True, workers=1)))
     base = None
     for name, lev in configs:
-        res, wall, cpu, rss = _timed_cpu(**kw, **lev)
+        res, wall, cpu, rss = _timed_cpu(**{**kw, **lev})
         speeds = [(r.method, r.direction_from, r.speed, r.first_fail) for r in res.rows]
         if base is None:
             base = (wall, speeds)
@@ -134,7 +169,8 @@ def real(a):
         print(f"{name:30s} {n:5d} {wall:7.2f} {n / wall:7.2f} {cpu / max(n, 1):9.3f} {base[0] / wall:6.2f}x "
               f"{1000 * wall / n:9.0f}s {rss / 1024:8.0f}MB {same:>9s}")
     print("1,000 runs: wall scaled linearly from this envelope's runs/s (the same rounds structure); "
-          "target <= 30 s (stretch 10 s). worker RSS: largest worker's max resident set.")
+          "target <= 30 s (stretch 10 s). worker RSS: largest worker's max resident set. CPU-s/run includes "
+          "the workers' start-up (imports) and each worker's prefixes.")
 
     # memory of one run (in-process, tracemalloc peak of Python allocations)
     defaults, forced = operation_overrides("unberthing", BASE)
