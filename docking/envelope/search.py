@@ -68,6 +68,13 @@ class _Runner:
             obj.close()
 
 
+def _wind_key(ov):
+    """Sort key of a run's wind (direction, speed, gust seed and spectrum), then its other overrides."""
+    return (float(ov.get("wind.direction_from", 0.0)), float(ov.get("wind.speed", 0.0)),
+            str(ov.get("wind.spectrum", "")), str(ov.get("wind.seed", "")),
+            repr(sorted((k, repr(v)) for k, v in ov.items())))
+
+
 def _rounds(width, tol):
     """Bisection rounds until a bracket of ``width`` is at most ``tol`` wide."""
     if width <= tol * (1 + 1e-9):
@@ -264,6 +271,10 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
                 ts = tasks_at(*p)
                 tasks += ts
                 owner += [p] * len(ts)
+            # the same wind for several methods one after another: a worker that runs two of them
+            # shares their simulation up to departure (docking.envelope.fast, departure prefix)
+            order = sorted(range(len(tasks)), key=lambda i: _wind_key(tasks[i]))
+            tasks, owner = [tasks[i] for i in order], [owner[i] for i in order]
             res = runner(tasks)
             acc = {}
             for p, row in zip(owner, res):
