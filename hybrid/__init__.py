@@ -17,10 +17,12 @@ from .sets import Sublevel, Superlevel, everywhere, nowhere
 from .solution import FlowSegment, HybridSolution, TerminationCause
 from .solver import METHODS, PRIORITIES, Priority, solve
 from .system import HybridSystem, check_functions
+from .ensemble import VectorizedSystem, solve_ensemble
 
 __all__ = [
     "HybridSystem", "HybridSolution", "FlowSegment", "TerminationCause", "solve",
     "METHODS", "PRIORITIES", "Priority", "check_functions", "sets", "Sublevel", "Superlevel", "everywhere", "nowhere", "composite", "testing",
+    "VectorizedSystem", "solve_ensemble",
 ]
 # hybrid.symbolic (sympy) and hybrid.plotting (matplotlib) are imported on demand: import hybrid.symbolic
 __version__ = "0.1.0"

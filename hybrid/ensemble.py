@@ -1,0 +1,981 @@
+"""Ensemble solves: many members of one hybrid system integrated in lockstep numpy arrays.
+
+:func:`solve_ensemble` integrates N copies of a :class:`VectorizedSystem` (different
+parameters ``p`` or initial states) at once. Every member has its own time, step size, error
+control, event location, jumps and termination; what the members share is the work: one
+flow-map call per Runge-Kutta stage for all members still flowing, one guard call per
+sample for all of them, one jump-map call for all members jumping together. A member that
+has ended costs nothing more. It is meant for campaigns (parameter sweeps, Monte Carlo runs,
+capability envelopes) of a system whose maps are written with numpy on arrays of states.
+
+The integrator
+--------------
+Each member is stepped by the explicit Runge-Kutta pair of Dormand and Prince (5th order
+solution, 4th order error estimate, first same as last), with the continuous extension of
+order 4 published with the DOPRI5 code:
+
+* J. R. Dormand, P. J. Prince, "A family of embedded Runge-Kutta formulae",
+  J. Comput. Appl. Math. 6 (1980) 19-26 (the tableau);
+* L. F. Shampine, "Some practical Runge-Kutta formulas", Math. Comp. 46 (1986) 135-150, and
+  E. Hairer, S. P. Norsett, G. Wanner, *Solving Ordinary Differential Equations I*, 2nd ed.,
+  Springer 1993, Sec. II.4 (starting step size) and II.6 (dense output of DOPRI5).
+
+The error norm is the root mean square of ``err / (atol + rtol max(|y|, |y_new|))`` over the
+state components (the norm of scipy's ``RK45``, so tolerances mean the same as for
+:func:`hybrid.solve`), a step is accepted when it is < 1, and the next step is
+``h * clip(0.9 norm**(-1/5), 0.2, 10)`` (never growing right after a rejection), at most
+``max_step``. The first step of a run is Hairer's estimate; after a jump the member carries
+the step size it would have taken next (as :func:`hybrid.solve` does).
+
+Semantics (what is the same as :func:`hybrid.solve`, and what is not)
+---------------------------------------------------------------------
+Same: membership ``guard <= set_tol``; jump priority in C ∩ D; a flow stops when the D guard
+turns ``<= 0`` (enters D) or the C guard turns ``> 0`` (leaves C; then it jumps if in D within
+``set_tol``, else ends NOT_IN_C_OR_D); each accepted step is sampled at ``event_scan`` interior
+points of its dense output and its end; the crossing is located on the member's own dense
+output by the Illinois variant of regula falsi to two ulps of t (for leaving C a point that has
+left); the half-open restart after a jump; the Zeno rule on flow lengths (an accumulation after
+>= 10 non-increasing flows with a geometric trend, ``zeno_ratio``, ``zeno_jumps`` and the
+repeating-state test for bursts, all relative to ``spacing(t)``, never to ``t_span``); the
+terminations T_END, J_END, NOT_IN_C_OR_D, ZENO, NONFINITE, BLOWUP, STALL and STEP_LIMIT with
+messages naming t, j and x.
+
+Different:
+
+* one method only (the Dormand-Prince pair above, the method of scipy's ``RK45`` but written
+  here; its interpolant is the DOPRI5 one, not scipy's, so event times agree with
+  :func:`hybrid.solve` to the integration tolerance, not bit for bit);
+* priority ``"jump"`` only; no ``stop``, ``on_zeno``, absolute ``zeno_time`` or ``rng``;
+* no grazing search: a crossing is seen when a sample of the guard has changed sign, so a
+  tangential touch of D or a thin D crossed twice between two samples is missed (bound
+  ``max_step``);
+* the half-open rule treats the jump guard as one atom: right after a jump a member is in D
+  when its guard is ``< -set_tol``, or within ``set_tol`` of zero and moved there by the jump
+  (by more than ``set_tol``);
+* one common ``t_span`` and ``j0`` for all members;
+* solutions carry samples only (no dense output: ``FlowSegment.dense`` is None), and empty jump
+  labels.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from .solution import HybridSolution, TerminationCause
+
+__all__ = ["VectorizedSystem", "solve_ensemble"]
+
+# ---- Dormand-Prince 5(4) (Dormand & Prince 1980), FSAL -------------------------------------------
+_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_A = (
+    (),
+    (1 / 5,),
+    (3 / 40, 9 / 40),
+    (44 / 45, -56 / 15, 32 / 9),
+    (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+    (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
+    (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84),
+)
+#: 5th-order weights (= the last row of A: first same as last)
+_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])
+#: 4th-order (embedded) weights
+_BHAT = np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
+_E = _B - _BHAT
+#: coefficients of the continuous extension of DOPRI5 (Hairer-Norsett-Wanner I, II.6)
+_D = np.array([-12715105075 / 11282082432, 0.0, 87487479700 / 32700410799, -10690763975 / 1880347072,
+               701980252875 / 199316789632, -1453857185 / 822651844, 69997945 / 29380423])
+
+_SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
+_EXPONENT = -1.0 / 5.0          # 1 / (order of the error estimate + 1)
+_EPS = np.finfo(float).eps
+
+# the constants of hybrid.solver's rules, with the same meaning
+_ZENO_MIN_RUN = 10
+_ZERO_ULPS = 64.0
+_STALL_RATIO = 1e-6
+_STALL_STEPS = 1000
+_ESCAPE = 1e6
+_CARRY = 1e3
+_RING = 9                       # flow lengths kept per member for the geometric trend (the last 9)
+
+
+class VectorizedSystem:
+    """A hybrid system whose maps and guards act on a batch of members at once.
+
+    Parameters
+    ----------
+    flow_map : callable
+        ``F(X, t, j, p) -> (m, n)``: ``dx/dt`` of ``m`` members, with ``X`` of shape ``(m, n)``,
+        ``t`` float array ``(m,)``, ``j`` int array ``(m,)`` and ``p`` the members' rows of the
+        parameter array given to :func:`solve_ensemble` (or None). ``m`` is any subset of the
+        ensemble (the members still flowing), so a map must work row by row.
+    jump_map : callable
+        ``G(X, t, j, p) -> (m, n)``: the states after a jump, called on the rows that jump.
+    jump_guard : callable
+        ``hD(X, t, j, p) -> (m,)``: D is ``{hD <= 0}`` (as :class:`hybrid.sets.Sublevel`);
+        combine conditions with ``np.maximum`` (and) and ``np.minimum`` (or).
+    flow_guard : callable, optional
+        ``hC(X, t, j, p) -> (m,)``: C is ``{hC <= 0}``; None means C is everywhere.
+    state_names, state_units : sequence of str, optional
+        One per state component; passed on to the solutions.
+    time_unit : str, optional
+    name : str, optional
+
+    Examples
+    --------
+    The bouncing ball with one restitution per member (``p[:, 0]``):
+
+    >>> import numpy as np, hybrid
+    >>> balls = hybrid.VectorizedSystem(
+    ...     flow_map=lambda X, t, j, p: np.stack([X[:, 1], np.full(len(X), -9.81)], axis=1),
+    ...     jump_map=lambda X, t, j, p: np.stack([np.zeros(len(X)), -p[:, 0] * X[:, 1]], axis=1),
+    ...     jump_guard=lambda X, t, j, p: np.maximum(X[:, 0], X[:, 1]),    # h <= 0 and v <= 0
+    ...     flow_guard=lambda X, t, j, p: -X[:, 0])                        # h >= 0
+    >>> sols = hybrid.solve_ensemble(balls, [[1.0, 0.0], [2.0, 0.0]], (0.0, 1.0), p=[[0.8], [0.5]])
+    >>> [round(float(s.jump_times[0]), 6) for s in sols]     # sqrt(2 h0 / g)
+    [0.451524, 0.638551]
+    """
+
+    def __init__(self, flow_map, jump_map, jump_guard, flow_guard=None, *, state_names=None, state_units=None,
+                 time_unit=None, name=None):
+        for what, fn in (("flow_map", flow_map), ("jump_map", jump_map), ("jump_guard", jump_guard)):
+            if not callable(fn):
+                raise TypeError(f"{what} must be a callable (X, t, j, p), got {type(fn).__name__}")
+        if flow_guard is not None and not callable(flow_guard):
+            raise TypeError(f"flow_guard must be None or a callable (X, t, j, p), got {type(flow_guard).__name__}")
+        self.flow_map, self.jump_map = flow_map, jump_map
+        self.jump_guard, self.flow_guard = jump_guard, flow_guard
+        self.state_names = None if state_names is None else tuple(str(s) for s in state_names)
+        if self.state_names is not None and len(set(self.state_names)) != len(self.state_names):
+            raise ValueError(f"state_names must be unique, got {self.state_names}")
+        self.state_units = None if state_units is None else tuple(str(u) for u in state_units)
+        if self.state_units is not None and self.state_names is not None \
+                and len(self.state_units) != len(self.state_names):
+            raise ValueError(f"state_units has {len(self.state_units)} entries but there are "
+                             f"{len(self.state_names)} state_names")
+        self.time_unit = None if time_unit is None else str(time_unit)
+        self.name = name or "VectorizedSystem"
+
+    @property
+    def dimension(self):
+        """The state dimension if ``state_names`` or ``state_units`` fix it, else None."""
+        if self.state_names is not None:
+            return len(self.state_names)
+        return None if self.state_units is None else len(self.state_units)
+
+    def __repr__(self):
+        return f"<{self.name}: dimension {self.dimension or '?'}, vectorised>"
+
+
+def _note(exc, what, rows):
+    if hasattr(exc, "add_note"):
+        exc.add_note(f"raised by {what} called on {rows} member row(s) (hybrid.solve_ensemble)")
+    return exc
+
+
+def _call_map(fn, what, X, t, j, p):
+    m, n = X.shape
+    try:
+        out = fn(X, t, j, p)
+    except Exception as exc:  # noqa: BLE001 - the user's exception, with a note
+        raise _note(exc, what, m)
+    try:
+        out = np.asarray(out, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{what} must return an array of shape ({m}, {n}) (one row per member); it returned "
+                        f"{type(out).__name__} {out!r:.80}") from None
+    if out.shape != (m, n):
+        raise ValueError(f"{what} returned shape {out.shape} for {m} member(s) of dimension {n}; expected "
+                         f"({m}, {n}) (one row per member)")
+    return out
+
+
+def _call_guard(fn, what, X, t, j, p):
+    m = X.shape[0]
+    try:
+        out = fn(X, t, j, p)
+    except Exception as exc:  # noqa: BLE001
+        raise _note(exc, what, m)
+    try:
+        out = np.asarray(out, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{what} must return an array of shape ({m},) (one value per member); it returned "
+                        f"{type(out).__name__} {out!r:.80}") from None
+    if out.shape != (m,):
+        raise ValueError(f"{what} returned shape {out.shape} for {m} member(s); expected ({m},) (one value "
+                         "per member)")
+    return out
+
+
+def _rms(a):
+    return np.sqrt(np.mean(a * a, axis=1))
+
+
+def _positive_real(v):
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+
+
+def _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, event_scan, set_tol, zeno_jumps,
+           zeno_ratio, max_steps):
+    if not isinstance(system, VectorizedSystem):
+        raise TypeError(f"system must be a hybrid.VectorizedSystem, got {type(system).__name__} (a scalar "
+                        "hybrid.HybridSystem is solved by hybrid.solve)")
+    try:
+        X0 = np.array(x0, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"x0 must be an array of shape (N, n) of numbers (one row per member), got {x0!r:.80}") \
+            from None
+    if X0.ndim != 2 or X0.shape[0] < 1 or X0.shape[1] < 1:
+        raise ValueError(f"x0 must have shape (N, n) with one row per member (N >= 1, n >= 1), got shape {X0.shape}")
+    N, n = X0.shape
+    if system.dimension is not None and n != system.dimension:
+        raise ValueError(f"x0 has {n} columns but {system.name} has dimension {system.dimension}")
+    if not np.all(np.isfinite(X0)):
+        bad = int(np.nonzero(~np.all(np.isfinite(X0), axis=1))[0][0])
+        raise ValueError(f"x0 must be finite; row {bad} is {X0[bad].tolist()}")
+    if float(np.max(np.abs(X0))) > 1e150:
+        raise ValueError("x0 has a component of magnitude > 1e150: its square overflows, so no error estimate "
+                         "is meaningful; rescale the state")
+    try:
+        t0, tf = (float(v) for v in t_span)
+    except (TypeError, ValueError):
+        raise ValueError(f"t_span must be a pair (t0, t_end) of numbers, got {t_span!r}") from None
+    if not math.isfinite(t0) or math.isnan(tf) or tf < t0:
+        raise ValueError(f"t_span must be (t0, t_end) with t0 finite and t_end >= t0 (or inf), got {t_span!r}")
+    if j_max is None or isinstance(j_max, bool) or not isinstance(j_max, numbers.Real) or math.isnan(j_max) \
+            or j_max < 0 or (j_max != math.inf and int(j_max) != j_max):
+        raise ValueError(f"j_max must be a non-negative integer or inf, got {j_max!r}")
+    if tf == math.inf and j_max == math.inf:
+        raise ValueError("t_span=(t0, inf) needs a finite j_max (with both infinite the run need not end)")
+    if not isinstance(j0, numbers.Integral) or isinstance(j0, bool):
+        raise TypeError(f"j0 must be an integer, got {j0!r}")
+    P = None
+    if p is not None:
+        try:
+            P = np.asarray(p, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"p must be None or an array of numbers with one row per member, got {p!r:.80}") \
+                from None
+        if P.ndim == 0 or P.shape[0] != N:
+            raise ValueError(f"p must have one row per member: shape ({N}, ...), got shape {P.shape}")
+    for name, v in (("rtol", rtol), ("set_tol", set_tol)):
+        if not _positive_real(v):
+            raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+    try:
+        a = np.asarray(atol, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"atol must be a positive finite number or one per state, got {atol!r}") from None
+    if a.ndim > 1 or (a.ndim == 1 and a.size != n) or not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise ValueError(f"atol must be a positive finite number or {n} of them, got {atol!r}")
+    scale = max(abs(t0), abs(tf) if math.isfinite(tf) else 0.0)
+    floor = 1024 * float(np.spacing(scale)) if scale > 0 else 0.0
+    if not (isinstance(max_step, numbers.Real) and max_step > 0) or math.isnan(max_step) or max_step < floor:
+        raise ValueError(f"max_step must be positive and at least 1024 spacings of t ({floor:.3g} on this "
+                         f"t_span), got {max_step!r}")
+    if first_step is not None and not (isinstance(first_step, numbers.Real) and 0 < first_step < math.inf):
+        raise ValueError(f"first_step must be positive and finite, or None, got {first_step!r}")
+    if not isinstance(event_scan, numbers.Integral) or isinstance(event_scan, bool) or event_scan < 0:
+        raise ValueError(f"event_scan must be a non-negative integer, got {event_scan!r}")
+    if not isinstance(zeno_jumps, numbers.Integral) or isinstance(zeno_jumps, bool) or zeno_jumps < 2:
+        raise ValueError(f"zeno_jumps must be an integer >= 2, got {zeno_jumps!r}")
+    if not (isinstance(zeno_ratio, numbers.Real) and 0 < zeno_ratio < 1):
+        raise ValueError(f"zeno_ratio must be a number in (0, 1), got {zeno_ratio!r}")
+    if not isinstance(max_steps, numbers.Integral) or isinstance(max_steps, bool) or max_steps < 1:
+        raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+    return X0, t0, tf, P, np.broadcast_to(a, (n,)).copy()
+
+
+def solve_ensemble(system, x0, t_span, j_max=10**6, *, p=None, j0=0, rtol=1e-6, atol=1e-9, max_step=np.inf,
+                   first_step=None, event_scan=4, set_tol=1e-9, zeno_jumps=50, zeno_ratio=1e-6, max_steps=10**6):
+    """Solve N members of a vectorised hybrid system in lockstep; one :class:`HybridSolution` each.
+
+    Parameters
+    ----------
+    system : VectorizedSystem
+    x0 : array_like, shape (N, n)
+        One initial state per member (finite).
+    t_span : (float, float)
+        ``(t0, t_end)``, common to all members, in the system's time unit; ``t_end`` may be
+        ``inf`` if ``j_max`` is finite.
+    j_max : int or inf
+        Jumps per member (counted from ``j0``) after which it ends J_END.
+    p : array_like, shape (N, ...), optional
+        Per-member parameters; the maps get the rows of the members they are called on.
+    j0 : int
+        The jump counter of every ``x0``.
+    rtol, atol : float, float or array (n,)
+        Error tolerances of each member's steps (same norm as :func:`hybrid.solve` with RK45).
+        ``rtol`` below ``100 eps`` is raised to that.
+    max_step : float
+        Largest step of any member.
+    first_step : float, optional
+        First step of every member; default: Hairer's starting-step estimate (one extra
+        flow-map call).
+    event_scan : int
+        Interior samples of each step's dense output checked for a guard crossing (4).
+    set_tol : float
+        Membership tolerance of C and D (``guard <= set_tol``).
+    zeno_jumps, zeno_ratio : int, float
+        The Zeno rule of :func:`hybrid.solve`: a burst of instantaneous jumps ends ZENO when its
+        state repeats after ``zeno_jumps`` of them (or at ``100 zeno_jumps``); an accumulation
+        when the extrapolated time left is at most ``zeno_ratio`` of the contracting run.
+    max_steps : int
+        Accepted steps per member after which it ends STEP_LIMIT.
+
+    Returns
+    -------
+    list of HybridSolution
+        In the order of the rows of ``x0``; each with samples ``t``, ``j``, ``x`` (step ends,
+        event points, post-jump states), ``termination``, ``message``, ``nfev`` (flow-map rows
+        evaluated for that member), ``nsteps`` and, for ZENO, ``zeno_time``. No dense output.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A bad argument (named), or a map or guard returning the wrong shape (named, with the
+        shape expected).
+    """
+    X0, t0, tf, P, atol = _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, event_scan,
+                                 set_tol, zeno_jumps, zeno_ratio, max_steps)
+    rtol = max(float(rtol), 100 * _EPS)
+    return _Ensemble(system, X0, t0, tf, j_max, int(j0), P, rtol, atol, float(max_step), first_step,
+                     int(event_scan), float(set_tol), int(zeno_jumps), float(zeno_ratio), int(max_steps)).run()
+
+
+class _Ensemble:
+    def __init__(self, system, X0, t0, tf, j_max, j0, P, rtol, atol, max_step, first_step, event_scan, set_tol,
+                 zeno_jumps, zeno_ratio, max_steps):
+        self.sys = system
+        self.N, self.n = X0.shape
+        N = self.N
+        self.t0, self.tf, self.j_max, self.j0, self.P = t0, tf, j_max, j0, P
+        self.rtol, self.atol, self.atol_max = rtol, atol, float(np.max(atol))
+        self.max_step, self.first_step = max_step, first_step
+        self.scan = np.arange(1, event_scan + 1) / (event_scan + 1)
+        self.tol = set_tol
+        self.zeno_jumps, self.zeno_ratio, self.max_steps = zeno_jumps, zeno_ratio, max_steps
+        # per-member state
+        self.X = X0.copy()
+        self.t = np.full(N, t0)
+        self.j = np.full(N, j0, dtype=np.int64)
+        self.F0 = np.zeros_like(X0)             # f at (t, X): first stage of the next step
+        self.h = np.full(N, np.nan)             # the step size to try next (nan: estimate it)
+        self.rejected = np.zeros(N, dtype=bool)
+        self.nfev = np.zeros(N, dtype=np.int64)
+        self.nsteps = np.zeros(N, dtype=np.int64)
+        self.flow_start = np.full(N, t0)
+        self.scale = np.zeros(N)                # |x| scale of the flow's start (escape test)
+        self.h_big = np.zeros(N)
+        self.small = np.zeros(N, dtype=np.int64)
+        self.last_L = np.zeros(N)               # longest flow so far (clamps a carried step)
+        # Zeno bookkeeping (hybrid.solver._Run._zeno, vectorised)
+        self.z_last = np.zeros(N)
+        self.z_run = np.zeros(N, dtype=np.int64)
+        self.z_start = np.zeros(N)
+        self.z_ring = np.zeros((N, _RING))
+        self.z_burst = np.zeros(N, dtype=np.int64)
+        self.z_seen = {}
+        # ends
+        self.cause = [None] * N
+        self.message = [""] * N
+        self.zeno_time = [None] * N
+        self.done = np.zeros(N, dtype=bool)
+        # samples: chunks of (member, t, j, x) in time order per member
+        self.rec = []
+
+    # -- helpers ------------------------------------------------------------------------
+    def _p(self, rows):
+        return None if self.P is None else self.P[rows]
+
+    def _f(self, X, t, j, rows):
+        self.nfev[rows] += 1
+        return _call_map(self.sys.flow_map, "flow_map", X, t, j, self._p(rows))
+
+    def _hd(self, X, t, j, rows):
+        return _call_guard(self.sys.jump_guard, "jump_guard", X, t, j, self._p(rows))
+
+    def _hc(self, X, t, j, rows):
+        if self.sys.flow_guard is None:
+            return np.full(X.shape[0], -np.inf)
+        return _call_guard(self.sys.flow_guard, "flow_guard", X, t, j, self._p(rows))
+
+    def _record(self, rows, t, j, X):
+        if rows.size:
+            self.rec.append((rows, np.array(t, dtype=float), np.array(j, dtype=np.int64), np.array(X, dtype=float)))
+
+    def _end(self, rows, cause, messages, zeno_times=None):
+        for k, m in enumerate(rows.tolist()):
+            self.cause[m] = cause
+            self.message[m] = messages[k] if not isinstance(messages, str) else messages
+            if zeno_times is not None:
+                self.zeno_time[m] = float(zeno_times[k])
+        self.done[rows] = True
+
+    def _escaping(self, rows, Y):
+        finite = np.all(np.isfinite(Y), axis=1)
+        with np.errstate(invalid="ignore", over="ignore"):
+            big = np.max(np.abs(np.where(np.isfinite(Y), Y, 0.0)), axis=1)
+        return (~finite) | (big >= _ESCAPE * self.scale[rows])
+
+    # -- the run --------------------------------------------------------------------------
+    def run(self):
+        N = self.N
+        rows = np.arange(N)
+        self._record(rows, self.t, self.j, self.X)
+        gc = self._hc(self.X, self.t, self.j, rows)
+        gd = self._hd(self.X, self.t, self.j, rows)
+        bad = np.isnan(gc) | np.isnan(gd)
+        if bad.any():
+            raise ValueError(f"a guard returned NaN at x0 (member {int(np.nonzero(bad)[0][0])}); guards must be "
+                             "real numbers")
+        self._decide(rows, gc, gd, gd <= self.tol)
+        while True:
+            act = np.nonzero(~self.done)[0]
+            if act.size == 0:
+                break
+            self._step(act)
+        return self._solutions()
+
+    def _decide(self, rows, gc, gd, in_d):
+        """At a decision point (start, or after a jump): jump, start a flow, or end."""
+        tol = self.tol
+        while rows.size:
+            in_c = gc <= tol
+            jump = in_d
+            stuck = ~in_d & ~in_c
+            if stuck.any():
+                s = rows[stuck]
+                self._end(s, TerminationCause.NOT_IN_C_OR_D,
+                          [f"the state is in neither C nor D at t={self.t[m]:.17g}, j={self.j[m]}: "
+                           f"x={self.X[m].tolist()} (C guard {gc[stuck][k]:.3g}, D guard {gd[stuck][k]:.3g}, "
+                           f"set_tol {tol:g})" for k, m in enumerate(s.tolist())])
+            self._start_flows(rows[~in_d & in_c])
+            rows = rows[jump]
+            if not rows.size:
+                return
+            rows, gc, gd, in_d = self._jump(rows)
+
+    def _start_flows(self, rows):
+        if not rows.size:
+            return
+        ended = self.t[rows] >= self.tf
+        if ended.any():
+            self._end(rows[ended], TerminationCause.T_END, f"reached t_end={self.tf:g}")
+            rows = rows[~ended]
+            if not rows.size:
+                return
+        X, t, j = self.X[rows], self.t[rows], self.j[rows]
+        F0 = self._f(X, t, j, rows)
+        self.F0[rows] = F0
+        self.flow_start[rows] = t
+        self.scale[rows] = np.maximum(np.max(np.abs(X), axis=1), self.atol_max / self.rtol)
+        self.h_big[rows] = 0.0
+        self.small[rows] = 0
+        self.rejected[rows] = False
+        bad = ~np.all(np.isfinite(F0), axis=1)
+        if bad.any():
+            b = rows[bad]
+            self._end(b, TerminationCause.NONFINITE,
+                      [f"the flow map returned {self.F0[m].tolist()} at t={self.t[m]:.17g}, j={self.j[m]}, "
+                       f"x={self.X[m].tolist()}" for m in b.tolist()])
+            rows, X, t, F0 = rows[~bad], X[~bad], t[~bad], F0[~bad]
+            j = j[~bad]
+            if not rows.size:
+                return
+        room = self.tf - t
+        h = self.h[rows].copy()
+        fresh = np.isnan(h)
+        if self.first_step is not None:
+            h[fresh] = self.first_step
+        elif fresh.any():
+            h[fresh] = self._initial_step(rows[fresh], X[fresh], t[fresh], j[fresh], F0[fresh])
+        carried = ~fresh & (self.last_L[rows] > 0)
+        h[carried] = np.minimum(h[carried], _CARRY * self.last_L[rows][carried])
+        self.h[rows] = np.minimum(np.minimum(h, room), self.max_step)
+
+    def _initial_step(self, rows, X, t, j, F0):
+        """Starting step (Hairer, Norsett & Wanner I, Sec. II.4), one flow-map call for all rows."""
+        sc = self.atol + np.abs(X) * self.rtol
+        d0, d1 = _rms(X / sc), _rms(F0 / sc)
+        h0 = np.where((d0 < 1e-5) | (d1 < 1e-5), 1e-6, 0.01 * d0 / np.where(d1 > 0, d1, 1.0))
+        h0 = np.minimum(h0, np.maximum(self.tf - t, 0.0))
+        h0 = np.where(h0 > 0, h0, 1e-6)
+        with np.errstate(invalid="ignore", over="ignore"):
+            F1 = self._f(X + h0[:, None] * F0, t + h0, j, rows)
+            d2 = _rms((F1 - F0) / sc) / h0
+            dm = np.maximum(d1, d2)
+            h1 = np.where(dm <= 1e-15, np.maximum(1e-6, h0 * 1e-3), (0.01 / np.where(dm > 0, dm, 1.0)) ** 0.2)
+        h = np.minimum(100 * h0, h1)
+        return np.where(np.isfinite(h) & (h > 0), h, h0)
+
+    # -- one step of every active member ------------------------------------------------------
+    def _step(self, rows):
+        # step limit
+        lim = self.nsteps[rows] >= self.max_steps
+        if lim.any():
+            r = rows[lim]
+            self._end(r, TerminationCause.STEP_LIMIT,
+                      [f"max_steps={self.max_steps} ODE steps taken at t={self.t[m]:.17g}, j={self.j[m]}, "
+                       f"x={self.X[m].tolist()}" for m in r.tolist()])
+            rows = rows[~lim]
+            if not rows.size:
+                return
+        t, X, j = self.t[rows], self.X[rows], self.j[rows]
+        h_abs = np.minimum(self.h[rows], self.max_step)
+        min_step = 10 * np.spacing(np.abs(t))
+        tiny = h_abs < min_step
+        if tiny.any():
+            r = rows[tiny]
+            esc = self._escaping(r, self.X[r])
+            for flag, cause in ((esc, TerminationCause.BLOWUP), (~esc, TerminationCause.STALL)):
+                if flag.any():
+                    rr = r[flag]
+                    self._end(rr, cause, [
+                        (f"finite-time escape: the state grew to {self.X[m].tolist()} at t={self.t[m]:.17g}, "
+                         f"j={self.j[m]} (the step size collapsed)") if cause is TerminationCause.BLOWUP else
+                        (f"the step size collapsed at t={self.t[m]:.17g}, j={self.j[m]}, x={self.X[m].tolist()} "
+                         f"(step {self.h[m]:.3g} below 10 spacings of t)") for m in rr.tolist()])
+            keep = ~tiny
+            rows, t, X, j, h_abs = rows[keep], t[keep], X[keep], j[keep], h_abs[keep]
+            if not rows.size:
+                return
+        t_new = t + h_abs
+        t_new = np.where(t_new > self.tf, self.tf, t_new)
+        h = t_new - t
+        hc = h[:, None]
+        K = [self.F0[rows]]
+        with np.errstate(invalid="ignore", over="ignore"):
+            for s in range(1, 7):
+                Y = X.copy()
+                for q, a in enumerate(_A[s]):
+                    if a != 0.0:
+                        Y += (hc * a) * K[q]
+                if s == 6:
+                    Y_new = Y
+                K.append(self._f(Y, t + _C[s] * h, j, rows))
+            err = K[0] * _E[0]
+            for q in range(2, 7):
+                err = err + K[q] * _E[q]
+            err *= hc
+            sc = self.atol + self.rtol * np.maximum(np.abs(X), np.abs(Y_new))
+            norm = _rms(err / sc)
+        stage_bad = np.zeros(rows.size, dtype=bool)
+        for k in K[1:]:
+            stage_bad |= ~np.all(np.isfinite(k), axis=1)
+        if stage_bad.any():
+            r = rows[stage_bad]
+            esc = self._escaping(r, self.X[r])
+            msgs = []
+            for k, m in enumerate(r.tolist()):
+                if esc[k] and np.all(np.isfinite(self.X[m])):
+                    msgs.append(f"finite-time escape: the state grew to {self.X[m].tolist()} at t={self.t[m]:.17g}, "
+                                f"j={self.j[m]} (the flow map returned a non-finite value in the next step)")
+                else:
+                    msgs.append(f"the flow map returned a non-finite value within the step from t={self.t[m]:.17g} "
+                                f"(h={h[stage_bad][k]:.3g}) at j={self.j[m]}, x={self.X[m].tolist()}")
+            for flag, cause in ((esc, TerminationCause.BLOWUP), (~esc, TerminationCause.NONFINITE)):
+                if flag.any():
+                    self._end(r[flag], cause, [msg for msg, fl in zip(msgs, flag) if fl])
+            ok = ~stage_bad
+            rows, t, X, j, h, t_new, Y_new, norm = (rows[ok], t[ok], X[ok], j[ok], h[ok], t_new[ok], Y_new[ok],
+                                                    norm[ok])
+            K = [k[ok] for k in K]
+            if not rows.size:
+                return
+        acc = norm < 1.0
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            fac = _SAFETY * norm ** _EXPONENT
+        # rejected: shrink
+        rej = ~acc
+        if rej.any():
+            r = rows[rej]
+            self.h[r] = h[rej] * np.maximum(_MIN_FACTOR, np.where(np.isfinite(fac[rej]), fac[rej], _MIN_FACTOR))
+            self.rejected[r] = True
+        if not acc.any():
+            return
+        fa = np.where(norm[acc] == 0, _MAX_FACTOR, np.minimum(_MAX_FACTOR, fac[acc]))
+        ra = rows[acc]
+        fa = np.where(self.rejected[ra], np.minimum(1.0, fa), fa)
+        self.rejected[ra] = False
+        ha = h[acc]
+        self.h[ra] = ha * fa
+        self.nsteps[ra] += 1
+        X, t, j, t_new, Y_new = X[acc], t[acc], j[acc], t_new[acc], Y_new[acc]
+        K = [k[acc] for k in K]
+        # stall: many consecutive steps far below the flow's largest
+        self.h_big[ra] = np.maximum(self.h_big[ra], ha)
+        sm = ha < _STALL_RATIO * self.h_big[ra]
+        self.small[ra] = np.where(sm, self.small[ra] + 1, 0)
+        # dense output of the step (DOPRI5's continuous extension)
+        hcol = ha[:, None]
+        r2 = Y_new - X
+        r3 = hcol * K[0] - r2
+        r4 = r2 - hcol * K[6] - r3
+        r5 = K[0] * _D[0]
+        for q in range(2, 7):
+            r5 = r5 + K[q] * _D[q]
+        r5 = hcol * r5
+        dense = _Dense(t, ha, X, r2, r3, r4, r5)
+        self._events(ra, t, j, t_new, Y_new, K[6], dense)
+
+    def _events(self, rows, t_old, j, t_new, Y_new, F_new, dense):
+        """Sample the guards on the accepted steps, locate the first crossing, stop there."""
+        m = rows.size
+        S = self.scan.size
+        tol = self.tol
+        if S:
+            ts = t_old[None, :] + (t_new - t_old)[None, :] * self.scan[:, None]      # (S, m)
+            ts = np.concatenate([ts, t_new[None, :]], axis=0)
+            Xs = np.concatenate([dense.at(np.arange(m), ts[:-1].reshape(-1), rep=S), Y_new], axis=0)
+        else:
+            ts = t_new[None, :]
+            Xs = Y_new
+        big_rows = np.tile(rows, S + 1)
+        tt, jj = ts.reshape(-1), np.tile(j, S + 1)
+        vd = self._hd(Xs, tt, jj, big_rows).reshape(S + 1, m)
+        vc = self._hc(Xs, tt, jj, big_rows).reshape(S + 1, m)
+        nan = np.isnan(vd).any(axis=0) | np.isnan(vc).any(axis=0)
+        d_cr = vd <= 0.0
+        c_cr = vc > 0.0
+        cross = d_cr | c_cr
+        hit = cross.any(axis=0) & ~nan
+        # non-finite state or NaN guard: end at the step start
+        bad_state = ~np.all(np.isfinite(Y_new), axis=1)
+        fail = nan | bad_state
+        if fail.any():
+            r = rows[fail]
+            self._end(r, TerminationCause.NONFINITE,
+                      [(f"the ODE step returned a non-finite state" if bad_state[fail][k] else
+                        "a guard returned NaN") + f" after t={self.t[mm]:.17g}, j={self.j[mm]}, "
+                       f"x={self.X[mm].tolist()}" for k, mm in enumerate(r.tolist())])
+        hit &= ~fail
+        plain = ~hit & ~fail
+        # members without an event: advance to the step end
+        if plain.any():
+            rp = rows[plain]
+            self.t[rp], self.X[rp], self.F0[rp] = t_new[plain], Y_new[plain], F_new[plain]
+            self._record(rp, t_new[plain], j[plain], Y_new[plain])
+            stall = self.small[rp] >= _STALL_STEPS
+            if stall.any():
+                rs = rp[stall]
+                self._end(rs, TerminationCause.STALL,
+                          [f"the step size collapsed at t={self.t[q]:.17g}, j={self.j[q]}, x={self.X[q].tolist()}: "
+                           f"{self.small[q]} consecutive steps below {_STALL_RATIO:g} of the flow's largest step "
+                           f"{self.h_big[q]:.3g}" for q in rs.tolist()])
+            tend = (t_new[plain] >= self.tf) & ~stall
+            if tend.any():
+                self._end(rp[tend], TerminationCause.T_END, f"reached t_end={self.tf:g}")
+        if not hit.any():
+            return
+        # members with an event: the first sample that crossed brackets it
+        hi = np.nonzero(hit)[0]
+        k = np.argmax(cross[:, hi], axis=0)
+        tb = ts[k, hi]
+        ta = np.where(k > 0, ts[np.maximum(k - 1, 0), hi], t_old[hi])
+        dcr = d_cr[k, hi]
+        ccr = c_cr[k, hi]
+        sub = dense.take(hi)
+        jh, rh = j[hi], rows[hi]
+        te = tb.copy()
+        leave = np.zeros(hi.size, dtype=bool)
+        if dcr.any():
+            q = np.nonzero(dcr)[0]
+            te[q] = self._locate(self._hd, sub.take(q), rh[q], jh[q], ta[q], tb[q], rising=False)
+        if ccr.any():
+            q = np.nonzero(ccr)[0]
+            need = np.ones(q.size, dtype=bool)
+            both = dcr[q]
+            if both.any():
+                qb = q[both]
+                vce = self._hc(sub.take(qb).at_t(te[qb]), te[qb], jh[qb], rh[qb])
+                need[both] = vce > tol
+            q = q[need]
+            if q.size:
+                tc = self._locate(self._hc, sub.take(q), rh[q], jh[q], ta[q], te[q], rising=True)
+                first = (tc < te[q]) | ~dcr[q]
+                te[q[first]] = tc[first]
+                leave[q[first]] = True
+        xe = sub.at_t(te)
+        # record the event point (unless it is the step's start, already recorded)
+        new = te != t_old[hi]
+        self._record(rh[new], te[new], jh[new], xe[new])
+        self.t[rh], self.X[rh] = te, xe
+        L = te - self.flow_start[rh]
+        self.last_L[rh] = np.maximum(self.last_L[rh], L)
+        gd = self._hd(xe, te, jh, rh)
+        in_d = ~leave | (gd <= tol)
+        out = leave & ~in_d
+        if out.any():
+            ro = rh[out]
+            self._end(ro, TerminationCause.NOT_IN_C_OR_D,
+                      [f"the flow {'leaves C at once' if self.flow_start[q] == self.t[q] else 'left C'} at "
+                       f"t={self.t[q]:.17g}, j={self.j[q]}, outside D: x={self.X[q].tolist()}" for q in ro.tolist()])
+        rj = rh[in_d]
+        if rj.size:
+            self._decide(rj, np.zeros(rj.size), np.full(rj.size, -np.inf), np.ones(rj.size, dtype=bool))
+
+    def _locate(self, guard, dense, rows, j, ta, tb, rising):
+        """Times in (ta, tb] where ``guard`` along each row's dense output crosses 0 (Illinois, vectorised).
+
+        ``rising``: from <= 0 to > 0 (leaving C; the point returned has crossed), otherwise from
+        > 0 to <= 0 (entering D; the point nearest the root). As ``hybrid.solver._Run._locate``.
+        """
+        def g(idx, s):
+            return guard(dense.take(idx).at_t(s), s, j[idx], rows[idx])
+
+        m = rows.size
+        all_idx = np.arange(m)
+        ta, tb = ta.copy(), tb.copy()
+        ga = g(all_idx, ta)
+        out = np.full(m, np.nan)
+        wrong = (ga >= 0.0) if rising else (ga <= 0.0)
+        if wrong.any():
+            # only at a flow's start on the boundary: does it cross at once, or move inside first?
+            w = np.nonzero(wrong)[0]
+            hi = tb[w].copy()
+            found = np.zeros(w.size, dtype=bool)
+            for _ in range(64):
+                open_ = ~found
+                if not open_.any():
+                    break
+                wi = w[open_]
+                tn = ta[wi] + (hi[open_] - ta[wi]) * 0.5
+                moved = tn > ta[wi]
+                gn = g(wi, tn)
+                inside = ((gn <= 0.0) if rising else (gn > 0.0)) & moved
+                oi = np.nonzero(open_)[0]
+                fi = oi[inside]
+                tb[w[fi]] = hi[fi]
+                ta[w[fi]] = tn[inside]
+                ga[w[fi]] = gn[inside]
+                found[fi] = True
+                hi[oi[~inside]] = tn[~inside]
+                stuck = oi[~moved]
+                if stuck.size:
+                    found[stuck] = True          # no room left: it crosses at once
+                    out[w[stuck]] = ta[w[stuck]]
+            at_once = w[~found]
+            out[at_once] = ta[at_once]
+            # rows that stopped at once (no room) keep out; the others (inside found) are bracketed
+        todo = np.isnan(out)
+        if todo.any():
+            q = np.nonzero(todo)[0]
+            gb = g(q, tb[q])
+            exact = gb == 0.0
+            out[q[exact]] = tb[q[exact]]
+            q, gb = q[~exact], gb[~exact]
+            if q.size:
+                out[q] = _illinois(lambda ii, s: g(q[ii], s), ta[q], tb[q], ga[q], gb, crossed=rising)
+        return out
+
+    # -- jumps ----------------------------------------------------------------------------
+    def _jump(self, rows):
+        """Jump the given members; return the rows that go on to a decision, with their guards."""
+        tol = self.tol
+        jmax = (self.j[rows] - self.j0) >= self.j_max
+        if jmax.any():
+            r = rows[jmax]
+            self._end(r, TerminationCause.J_END, [f"reached j_max={self.j_max} (j={self.j[q]})" for q in r.tolist()])
+            rows = rows[~jmax]
+        if not rows.size:
+            return rows, None, None, None
+        X, t, j = self.X[rows], self.t[rows], self.j[rows]
+        gd_before = self._hd(X, t, j, rows)
+        Xp = _call_map(self.sys.jump_map, "jump_map", X, t, j, self._p(rows))
+        L = t - self.flow_start[rows]
+        jn = j + 1
+        self.j[rows] = jn
+        self.X[rows] = Xp
+        self.flow_start[rows] = t
+        self._record(rows, t, jn, Xp)
+        fin = np.all(np.isfinite(Xp), axis=1)
+        if not fin.all():
+            r = rows[~fin]
+            self._end(r, TerminationCause.NONFINITE,
+                      [f"the jump map returned a non-finite state at t={self.t[q]:.17g}, j={self.j[q] - 1}: "
+                       f"{self.X[q].tolist()} (from x={X[~fin][k].tolist()})" for k, q in enumerate(r.tolist())])
+        jend = fin & ((jn - self.j0) >= self.j_max)
+        if jend.any():
+            r = rows[jend]
+            self._end(r, TerminationCause.J_END, [f"reached j_max={self.j_max} (j={self.j[q]})" for q in r.tolist()])
+        go = fin & ~jend
+        zeno = np.zeros(rows.size, dtype=bool)
+        if go.any():
+            zeno[go] = self._zeno(rows[go], L[go], t[go], Xp[go])
+        go &= ~zeno
+        rows, Xp, t, jn, gd_before = rows[go], Xp[go], t[go], jn[go], gd_before[go]
+        if not rows.size:
+            return rows, None, None, None
+        gc = self._hc(Xp, t, jn, rows)
+        gd = self._hd(Xp, t, jn, rows)
+        in_d = (gd < -tol) | ((gd <= tol) & (np.abs(gd - gd_before) > tol))
+        return rows, gc, gd, in_d
+
+    def _zeno(self, rows, L, t, X):
+        """hybrid.solver._Run._zeno for many members: returns the mask of those that end ZENO."""
+        eps0 = _ZERO_ULPS * np.spacing(np.abs(t))
+        zero = L <= eps0
+        run = self.z_run[rows]
+        cont = (run > 0) & (L <= self.z_last[rows] + eps0)
+        run = np.where(cont, run + 1, 1)
+        self.z_run[rows] = run
+        self.z_start[rows] = np.where(cont, self.z_start[rows], t - L)
+        self.z_ring[rows, (run - 1) % _RING] = L
+        self.z_last[rows] = L
+        out = np.zeros(rows.size, dtype=bool)
+        t_star = t.copy()
+        msgs = [""] * rows.size
+        if zero.any():
+            for k in np.nonzero(zero)[0].tolist():
+                mm = int(rows[k])
+                self.z_burst[mm] += 1
+                burst = int(self.z_burst[mm])
+                seen = self.z_seen.setdefault(mm, set())
+                key = X[k].tobytes()
+                if int(run[k]) - burst >= _ZENO_MIN_RUN:
+                    out[k] = True
+                    msgs[k] = (f"accumulation of jumps: {int(run[k])} non-increasing flows reached numerically zero "
+                               "length at t")
+                elif burst >= self.zeno_jumps and key in seen:
+                    out[k] = True
+                    msgs[k] = f"chattering: a burst of {burst} instantaneous jumps with a repeating state"
+                elif burst >= 100 * self.zeno_jumps:
+                    out[k] = True
+                    msgs[k] = f"a burst of {burst} instantaneous jumps did not end"
+                else:
+                    seen.add(key)
+        nz = ~zero
+        if nz.any():
+            r = rows[nz]
+            self.z_burst[r] = 0
+            for mm in r.tolist():
+                self.z_seen.pop(mm, None)
+            cand = nz & (run >= _ZENO_MIN_RUN)
+            if cand.any():
+                q = np.nonzero(cand)[0]
+                first = self.z_ring[rows[q], run[q] % _RING]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    ratio = np.where(first > 0, (L[q] / np.where(first > 0, first, 1.0)) ** (1.0 / 8.0), np.inf)
+                    rest = L[q] * ratio / (1.0 - ratio)
+                z = (first > 0) & (ratio <= 0.999) & (rest <= self.zeno_ratio * (t[q] - self.z_start[rows[q]]))
+                for k in np.nonzero(z)[0].tolist():
+                    i = int(q[k])
+                    out[i] = True
+                    t_star[i] = t[i] + rest[k]
+                    msgs[i] = (f"accumulation of jumps: {int(run[i])} contracting flows (ratio {ratio[k]:.4g}), "
+                               f"{rest[k]:.3g} left to the Zeno time")
+        if out.any():
+            r = rows[out]
+            self._end(r, TerminationCause.ZENO,
+                      [f"Zeno: {msgs[k]}; estimated Zeno time {t_star[k]:.17g}; stopped at t={t[k]:.17g}, "
+                       f"j={self.j[rows[k]]}, x={X[k].tolist()}" for k in np.nonzero(out)[0].tolist()],
+                      zeno_times=t_star[out])
+        return out
+
+    # -- output -----------------------------------------------------------------------------
+    def _solutions(self):
+        M = np.concatenate([c[0] for c in self.rec])
+        T = np.concatenate([c[1] for c in self.rec])
+        J = np.concatenate([c[2] for c in self.rec])
+        X = np.concatenate([c[3] for c in self.rec], axis=0)
+        order = np.argsort(M, kind="stable")
+        counts = np.bincount(M, minlength=self.N)
+        bounds = np.r_[0, np.cumsum(counts)]
+        T, J, X = T[order], J[order], X[order]
+        s = self.sys
+        sols = []
+        for m in range(self.N):
+            a, b = bounds[m], bounds[m + 1]
+            sols.append(HybridSolution(T[a:b], J[a:b], X[a:b], self.cause[m], self.message[m], None, s.state_names,
+                                       int(self.nfev[m]), int(self.nsteps[m]), state_units=s.state_units,
+                                       time_unit=s.time_unit, zeno_time=self.zeno_time[m]))
+        return sols
+
+
+class _Dense:
+    """The continuous extensions of a batch of steps: ``y(t_old + th h)`` row by row."""
+
+    __slots__ = ("t0", "h", "r1", "r2", "r3", "r4", "r5")
+
+    def __init__(self, t0, h, r1, r2, r3, r4, r5):
+        self.t0, self.h, self.r1, self.r2, self.r3, self.r4, self.r5 = t0, h, r1, r2, r3, r4, r5
+
+    def take(self, idx):
+        return _Dense(self.t0[idx], self.h[idx], self.r1[idx], self.r2[idx], self.r3[idx], self.r4[idx],
+                      self.r5[idx])
+
+    def at_t(self, t):
+        """One time per row: shape (m, n)."""
+        th = ((t - self.t0) / self.h)[:, None]
+        s = 1.0 - th
+        return self.r1 + th * (self.r2 + s * (self.r3 + th * (self.r4 + s * self.r5)))
+
+    def at(self, idx, t, rep):
+        """``rep`` times per row, given as ``rep`` blocks of all rows: shape (rep * m, n)."""
+        d = self if rep == 1 else self.take(np.tile(idx, rep))
+        return d.at_t(t)
+
+
+def _illinois(g, a, b, ga, gb, crossed):
+    """Vectorised ``hybrid.solver._illinois``: the crossing of ``g`` in ``(a, b]`` per row.
+
+    ``g(idx, s)`` evaluates the rows ``idx`` at times ``s``. Each row is refined until its
+    bracket is within two ulps of t; a row whose secant leaves the bracket bisects.
+    """
+    a, b, ga, gb = a.copy(), b.copy(), ga.copy(), gb.copy()
+    m = a.size
+    xtol = 2 * np.spacing(np.maximum(np.abs(a), np.abs(b)))
+    side = np.zeros(m, dtype=np.int8)
+    b_pos = gb > 0.0
+    out = np.full(m, np.nan)
+    open_ = np.ones(m, dtype=bool)
+    for _ in range(300):
+        open_ &= (b - a) > xtol
+        if not open_.any():
+            break
+        i = np.nonzero(open_)[0]
+        ai, bi, gai, gbi = a[i], b[i], ga[i], gb[i]
+        w = bi - ai
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = np.where(gbi != gai, bi - gbi * w / (gbi - gai), ai + 0.5 * w)
+        c = np.where((ai < c) & (c < bi), c, ai + 0.5 * w)
+        gc = g(i, c)
+        z = gc == 0.0
+        if z.any():
+            out[i[z]] = c[z]
+            open_[i[z]] = False
+        nz = ~z
+        on_b = ((gc > 0.0) == b_pos[i]) & nz
+        on_a = ~on_b & nz
+        ib, ia = i[on_b], i[on_a]
+        b[ib], gb[ib] = c[on_b], gc[on_b]
+        ga[ib] = np.where(side[ib] == -1, ga[ib] * 0.5, ga[ib])
+        side[ib] = -1
+        a[ia], ga[ia] = c[on_a], gc[on_a]
+        gb[ia] = np.where(side[ia] == 1, gb[ia] * 0.5, gb[ia])
+        side[ia] = 1
+    # one last secant point inside each final bracket; the candidate nearest the root unless the
+    # crossed side is required
+    rest = np.isnan(out)
+    best = np.where(rest, b, out)
+    gbest = np.abs(gb)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(gb != ga, b - gb * (b - a) / (gb - ga), np.nan)
+    cand = rest & (b > a) & (a < c) & (c < b)
+    if cand.any():
+        i = np.nonzero(cand)[0]
+        gc = g(i, c[i])
+        z = gc == 0.0
+        best[i[z]] = c[i][z]
+        on_b = (gc > 0.0) == b_pos[i]
+        better = ~z & (on_b | (not crossed)) & ((np.abs(gc) < gbest[i]) | (on_b & (np.abs(gc) <= gbest[i])))
+        best[i[better]] = c[i][better]
+        gbest[i[better]] = np.abs(gc[better])
+        rest[i[z]] = False
+    if not crossed:
+        use_a = rest & (np.abs(ga) < gbest)
+        best[use_a] = a[use_a]
+    return best
