@@ -64,7 +64,7 @@ import numbers
 
 import numpy as np
 
-from .solution import HybridSolution, TerminationCause
+from .solution import FlowSegment, HybridSolution, TerminationCause
 
 __all__ = ["VectorizedSystem", "solve_ensemble"]
 
@@ -768,7 +768,9 @@ class _Ensemble:
             out[q[exact]] = tb[q[exact]]
             q, gb = q[~exact], gb[~exact]
             if q.size:
-                out[q] = _illinois(lambda ii, s: g(q[ii], s), ta[q], tb[q], ga[q], gb, crossed=rising)
+                dq, jq, rq = dense.take(q), j[q], rows[q]
+                out[q] = _illinois(lambda s: guard(dq.at_t(s), s, jq, rq), ta[q], tb[q], ga[q], gb,
+                                   crossed=rising)
         return out
 
     # -- jumps ----------------------------------------------------------------------------
@@ -889,7 +891,14 @@ class _Ensemble:
         sols = []
         for m in range(self.N):
             a, b = bounds[m], bounds[m + 1]
-            sols.append(HybridSolution(T[a:b], J[a:b], X[a:b], self.cause[m], self.message[m], None, s.state_names,
+            t, jj, x = T[a:b].copy(), J[a:b].copy(), X[a:b].copy()
+            for arr in (t, jj, x):
+                arr.setflags(write=False)
+            # the flow segments as read-only views of the member's arrays (no copy per segment)
+            cuts = np.r_[0, np.flatnonzero(np.diff(jj)) + 1, t.size].tolist()
+            jl = jj.tolist()
+            segs = [FlowSegment(jl[c0], t[c0:c1], x[c0:c1], None) for c0, c1 in zip(cuts[:-1], cuts[1:])]
+            sols.append(HybridSolution(t, jj, x, self.cause[m], self.message[m], segs, s.state_names,
                                        int(self.nfev[m]), int(self.nsteps[m]), state_units=s.state_units,
                                        time_unit=s.time_unit, zeno_time=self.zeno_time[m]))
         return sols
@@ -922,8 +931,12 @@ class _Dense:
 def _illinois(g, a, b, ga, gb, crossed):
     """Vectorised ``hybrid.solver._illinois``: the crossing of ``g`` in ``(a, b]`` per row.
 
-    ``g(idx, s)`` evaluates the rows ``idx`` at times ``s``. Each row is refined until its
-    bracket is within two ulps of t; a row whose secant leaves the bracket bisects.
+    ``g(s)`` evaluates every row at its time ``s[row]`` (rows already converged are evaluated
+    too and ignored: fewer array operations than selecting the open rows each time). Each row
+    is refined until its bracket is within two ulps of t; a row whose secant leaves the
+    bracket bisects, and no trial point comes closer than that tolerance to an end of its
+    bracket (Dekker's rule, as in Brent's method), which closes the bracket once the secant
+    has converged: about 8 guard evaluations per event on the bouncing ball instead of 26.
     """
     a, b, ga, gb = a.copy(), b.copy(), ga.copy(), gb.copy()
     m = a.size
@@ -932,50 +945,57 @@ def _illinois(g, a, b, ga, gb, crossed):
     b_pos = gb > 0.0
     out = np.full(m, np.nan)
     open_ = np.ones(m, dtype=bool)
-    for _ in range(300):
-        open_ &= (b - a) > xtol
-        if not open_.any():
-            break
-        i = np.nonzero(open_)[0]
-        ai, bi, gai, gbi = a[i], b[i], ga[i], gb[i]
-        w = bi - ai
-        with np.errstate(divide="ignore", invalid="ignore"):
-            c = np.where(gbi != gai, bi - gbi * w / (gbi - gai), ai + 0.5 * w)
-        c = np.where((ai < c) & (c < bi), c, ai + 0.5 * w)
-        gc = g(i, c)
-        z = gc == 0.0
-        if z.any():
-            out[i[z]] = c[z]
-            open_[i[z]] = False
-        nz = ~z
-        on_b = ((gc > 0.0) == b_pos[i]) & nz
-        on_a = ~on_b & nz
-        ib, ia = i[on_b], i[on_a]
-        b[ib], gb[ib] = c[on_b], gc[on_b]
-        ga[ib] = np.where(side[ib] == -1, ga[ib] * 0.5, ga[ib])
-        side[ib] = -1
-        a[ia], ga[ia] = c[on_a], gc[on_a]
-        gb[ia] = np.where(side[ia] == 1, gb[ia] * 0.5, gb[ia])
-        side[ia] = 1
-    # one last secant point inside each final bracket; the candidate nearest the root unless the
-    # crossed side is required
-    rest = np.isnan(out)
-    best = np.where(rest, b, out)
-    gbest = np.abs(gb)
     with np.errstate(divide="ignore", invalid="ignore"):
-        c = np.where(gb != ga, b - gb * (b - a) / (gb - ga), np.nan)
-    cand = rest & (b > a) & (a < c) & (c < b)
-    if cand.any():
-        i = np.nonzero(cand)[0]
-        gc = g(i, c[i])
-        z = gc == 0.0
-        best[i[z]] = c[i][z]
-        on_b = (gc > 0.0) == b_pos[i]
-        better = ~z & (on_b | (not crossed)) & ((np.abs(gc) < gbest[i]) | (on_b & (np.abs(gc) <= gbest[i])))
-        best[i[better]] = c[i][better]
-        gbest[i[better]] = np.abs(gc[better])
-        rest[i[z]] = False
+        for _ in range(300):
+            open_ &= (b - a) > xtol
+            if not open_.any():
+                break
+            w = b - a
+            c = b - gb * w / (gb - ga)
+            half = a + 0.5 * w
+            # never closer than xtol to an end (Dekker's rule): once the moving end has converged,
+            # the next point straddles the root and closes the bracket, instead of one-sided
+            # secant steps or bisections (a secant that lands on the end itself)
+            c = np.where((gb != ga) & np.isfinite(c) & (w > 2 * xtol), np.clip(c, a + xtol, b - xtol), half)
+            c = np.where(open_, c, b)
+            gc = g(c)
+            z = open_ & (gc == 0.0)
+            if z.any():
+                out[z] = c[z]
+                open_ &= ~z
+            on_b = open_ & ((gc > 0.0) == b_pos)
+            on_a = open_ & ~on_b
+            # Anderson-Bjorck: the end that stays twice is scaled by 1 - g(c)/g(replaced end)
+            # (0.5, Illinois, when that is not positive); converges in far fewer steps than a fixed
+            # 0.5 when the bracket is wide on a convex guard (a long carried step)
+            mb = 1.0 - gc / gb
+            mb = np.where(mb > 0.0, mb, 0.5)
+            ma = 1.0 - gc / ga
+            ma = np.where(ma > 0.0, ma, 0.5)
+            ga = np.where(on_b & (side == -1), ga * mb, ga)
+            gb = np.where(on_a & (side == 1), gb * ma, gb)
+            b = np.where(on_b, c, b)
+            gb = np.where(on_b, gc, gb)
+            a = np.where(on_a, c, a)
+            ga = np.where(on_a, gc, ga)
+            side = np.where(on_b, np.int8(-1), np.where(on_a, np.int8(1), side))
+        # one last secant point inside each final bracket; the candidate nearest the root unless
+        # the crossed side is required
+        rest = np.isnan(out)
+        best = np.where(rest, b, out)
+        gbest = np.abs(gb)
+        c = b - gb * (b - a) / (gb - ga)
+        cand = rest & (gb != ga) & (b > a) & (a < c) & (c < b)
+        if cand.any():
+            gc = g(np.where(cand, c, b))
+            z = cand & (gc == 0.0)
+            best = np.where(z, c, best)
+            on_b = (gc > 0.0) == b_pos
+            better = cand & ~z & (on_b | (not crossed)) & ((np.abs(gc) < gbest) | (on_b & (np.abs(gc) <= gbest)))
+            best = np.where(better, c, best)
+            gbest = np.where(better, np.abs(gc), gbest)
+            rest &= ~z
     if not crossed:
         use_a = rest & (np.abs(ga) < gbest)
-        best[use_a] = a[use_a]
+        best = np.where(use_a, a, best)
     return best
