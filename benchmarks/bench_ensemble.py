@@ -8,7 +8,7 @@ member-jumps per second and members per second, the speed-up (loop time / ensemb
 the largest difference between the jump times of the two (the same members, so it shows
 the ensemble computes the same thing).
 
-    python benchmarks/bench_ensemble.py [--sizes 1,10,100,1000] [--repeat 1]
+    python benchmarks/bench_ensemble.py [--sizes 1,10,100,1000] [--repeat 3]
 """
 
 import argparse
@@ -50,6 +50,9 @@ def loops_case(N, rng):
 
 def run(case, N, repeat, seed=0):
     vs, X0, P, singles, span = case(N, np.random.default_rng(seed))
+    # warm up both paths (first calls pay for imports and numpy's caches)
+    hybrid.solve_ensemble(vs, X0[:2], span, p=P[:2])
+    hybrid.solve(singles[0], X0[0], span, dense_output=False)
     best_e = best_l = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -68,14 +71,15 @@ def run(case, N, repeat, seed=0):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="1,10,100,1000", help="ensemble sizes N (comma-separated)")
-    ap.add_argument("--repeat", type=int, default=1, help="best of this many interleaved runs")
+    ap.add_argument("--repeat", type=int, default=3, help="best of this many interleaved runs (N < 1000; "
+                    "N >= 1000 runs once)")
     a = ap.parse_args(argv)
     sizes = [int(s) for s in a.sizes.split(",")]
     print(f"{'system':<14}{'N':>6}{'jumps':>8}{'ensemble s':>12}{'loop s':>10}{'ens jumps/s':>13}"
           f"{'loop jumps/s':>14}{'ens members/s':>15}{'loop members/s':>16}{'ratio':>8}  same ends  max |dt_jump|")
     for name, case in (("bouncing ball", balls_case), ("sampled-data", loops_case)):
         for N in sizes:
-            te, tl, jumps, same, dev = run(case, N, a.repeat)
+            te, tl, jumps, same, dev = run(case, N, a.repeat if N < 1000 else 1)
             print(f"{name:<14}{N:>6}{jumps:>8}{te:>12.3f}{tl:>10.3f}{jumps / te:>13.0f}{jumps / tl:>14.0f}"
                   f"{N / te:>15.1f}{N / tl:>16.1f}{tl / te:>8.1f}  {str(same):<9}  {dev:.2e}")
 

@@ -300,3 +300,12 @@ def test_user_exception_carries_a_note():
     with pytest.raises(RuntimeError, match="boom") as info:
         hybrid.solve_ensemble(S, [[1.0]], (0, 1))
     assert any("flow_map" in note for note in getattr(info.value, "__notes__", ["flow_map"]))
+
+
+def test_docstring_examples_run():
+    # tests/test_doctests.py lists its modules; hybrid.ensemble's examples are run here
+    import doctest
+
+    import hybrid.ensemble
+    result = doctest.testmod(hybrid.ensemble, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted >= 3 and result.failed == 0
