@@ -170,18 +170,21 @@ class VectorizedSystem:
         return f"<{self.name}: dimension {self.dimension or '?'}, vectorised>"
 
 
-def _note(exc, what, rows):
+def _note(exc, what, members, t):
     if hasattr(exc, "add_note"):
-        exc.add_note(f"raised by {what} called on {rows} member row(s) (hybrid.solve_ensemble)")
+        ms = np.asarray(members).tolist()
+        ts = np.asarray(t).tolist()
+        more = f" (and {len(ms) - 5} more)" if len(ms) > 5 else ""
+        exc.add_note(f"raised by {what} called on members {ms[:5]}{more} at t={ts[:5]} (hybrid.solve_ensemble)")
     return exc
 
 
-def _call_map(fn, what, X, t, j, p):
+def _call_map(fn, what, X, t, j, p, members):
     m, n = X.shape
     try:
         out = fn(X, t, j, p)
     except Exception as exc:  # noqa: BLE001 - the user's exception, with a note
-        raise _note(exc, what, m)
+        raise _note(exc, what, members, t)
     try:
         out = np.asarray(out, dtype=float)
     except (TypeError, ValueError):
@@ -193,12 +196,12 @@ def _call_map(fn, what, X, t, j, p):
     return out
 
 
-def _call_guard(fn, what, X, t, j, p):
+def _call_guard(fn, what, X, t, j, p, members):
     m = X.shape[0]
     try:
         out = fn(X, t, j, p)
     except Exception as exc:  # noqa: BLE001
-        raise _note(exc, what, m)
+        raise _note(exc, what, members, t)
     try:
         out = np.asarray(out, dtype=float)
     except (TypeError, ValueError):
@@ -392,15 +395,15 @@ class _Ensemble:
 
     def _f(self, X, t, j, rows):
         self.nfev[rows] += 1
-        return _call_map(self.sys.flow_map, "flow_map", X, t, j, self._p(rows))
+        return _call_map(self.sys.flow_map, "flow_map", X, t, j, self._p(rows), rows)
 
     def _hd(self, X, t, j, rows):
-        return _call_guard(self.sys.jump_guard, "jump_guard", X, t, j, self._p(rows))
+        return _call_guard(self.sys.jump_guard, "jump_guard", X, t, j, self._p(rows), rows)
 
     def _hc(self, X, t, j, rows):
         if self.sys.flow_guard is None:
             return np.full(X.shape[0], -np.inf)
-        return _call_guard(self.sys.flow_guard, "flow_guard", X, t, j, self._p(rows))
+        return _call_guard(self.sys.flow_guard, "flow_guard", X, t, j, self._p(rows), rows)
 
     def _record(self, rows, t, j, X):
         if rows.size:
@@ -526,7 +529,10 @@ class _Ensemble:
         t, X, j = self.t[rows], self.X[rows], self.j[rows]
         h_abs = np.minimum(self.h[rows], self.max_step)
         min_step = 10 * np.spacing(np.abs(t))
-        tiny = h_abs < min_step
+        # a step below 10 spacings of t fails only after a rejection (the error control asked for
+        # it); otherwise it is raised to that (e.g. the last sliver of room before t_end)
+        tiny = (h_abs < min_step) & self.rejected[rows]
+        h_abs = np.maximum(h_abs, min_step)
         if tiny.any():
             r = rows[tiny]
             esc = self._escaping(r, self.X[r])
@@ -786,7 +792,7 @@ class _Ensemble:
             return rows, None, None, None
         X, t, j = self.X[rows], self.t[rows], self.j[rows]
         gd_before = self._hd(X, t, j, rows)
-        Xp = _call_map(self.sys.jump_map, "jump_map", X, t, j, self._p(rows))
+        Xp = _call_map(self.sys.jump_map, "jump_map", X, t, j, self._p(rows), rows)
         L = t - self.flow_start[rows]
         jn = j + 1
         self.j[rows] = jn

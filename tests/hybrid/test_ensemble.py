@@ -299,7 +299,26 @@ def test_user_exception_carries_a_note():
     S = hybrid.VectorizedSystem(f, lambda X, t, j, p: X, lambda X, t, j, p: X[:, 0])
     with pytest.raises(RuntimeError, match="boom") as info:
         hybrid.solve_ensemble(S, [[1.0]], (0, 1))
-    assert any("flow_map" in note for note in getattr(info.value, "__notes__", ["flow_map"]))
+    notes = getattr(info.value, "__notes__", None)
+    if notes is not None:                       # PEP 678 (Python >= 3.11)
+        assert any("flow_map" in n and "members [0]" in n for n in notes), notes
+
+
+def test_last_sliver_before_t_end_and_infinite_horizon():
+    clock = hybrid.VectorizedSystem(lambda X, t, j, p: np.stack([np.ones(len(X)), np.zeros(len(X))], axis=1),
+                                    lambda X, t, j, p: np.stack([np.zeros(len(X)), X[:, 1]], axis=1),
+                                    jump_guard=lambda X, t, j, p: X[:, 1] - X[:, 0])
+    # a jump one ulp before t_end leaves a room of one ulp: the run ends T_END, not STALL
+    T = np.nextafter(1.0, 0.0)
+    s = hybrid.solve_ensemble(clock, [[0.0, T], [0.0, 0.25]], (0.0, 1.0))
+    assert [x.termination for x in s] == [TC.T_END, TC.T_END] and [x.t_final for x in s] == [1.0, 1.0]
+    assert s[0].jump_count <= 1 and s[1].jump_count == 3
+    # t_end = inf with a finite j_max, and no interior samples (event_scan=0)
+    s = hybrid.solve_ensemble(clock, [[0.0, 0.3], [0.0, 0.7]], (0.0, np.inf), j_max=5, event_scan=0)
+    for sol, T in zip(s, (0.3, 0.7)):
+        assert sol.termination is TC.J_END
+        np.testing.assert_allclose(sol.jump_times, T * np.arange(1, 6), rtol=1e-12)
+
 
 
 def test_docstring_examples_run():
