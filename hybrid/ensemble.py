@@ -88,6 +88,9 @@ _E = _B - _BHAT
 _D = np.array([-12715105075 / 11282082432, 0.0, 87487479700 / 32700410799, -10690763975 / 1880347072,
                701980252875 / 199316789632, -1453857185 / 822651844, 69997945 / 29380423])
 
+#: the rows of A as arrays padded to 7 (for the contraction over stages)
+_A_ROWS = np.array([list(r) + [0.0] * (7 - len(r)) for r in _A])
+
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 _EXPONENT = -1.0 / 5.0          # 1 / (order of the error estimate + 1)
 _EPS = np.finfo(float).eps
@@ -552,25 +555,20 @@ class _Ensemble:
         t_new = np.where(t_new > self.tf, self.tf, t_new)
         h = t_new - t
         hc = h[:, None]
-        K = [self.F0[rows]]
+        K = np.zeros((7,) + X.shape)          # the stages, K[0] = f(t, X) carried from the last step
+        K[0] = self.F0[rows]
+        Kf = K.reshape(7, -1)                  # a view: one matrix product per stage
+        shape = X.shape
         with np.errstate(invalid="ignore", over="ignore"):
             for s in range(1, 7):
-                Y = X.copy()
-                for q, a in enumerate(_A[s]):
-                    if a != 0.0:
-                        Y += (hc * a) * K[q]
-                if s == 6:
-                    Y_new = Y
-                K.append(self._f(Y, t + _C[s] * h, j, rows))
-            err = K[0] * _E[0]
-            for q in range(2, 7):
-                err = err + K[q] * _E[q]
-            err *= hc
+                # Y = X + h sum_q a_sq K_q (the stages not yet computed are zero, as their a_sq)
+                Y = X + hc * (_A_ROWS[s] @ Kf).reshape(shape)
+                K[s] = self._f(Y, t + _C[s] * h, j, rows)
+            Y_new = Y                         # the last row of A is the 5th-order weights (FSAL)
+            err = hc * (_E @ Kf).reshape(shape)
             sc = self.atol + self.rtol * np.maximum(np.abs(X), np.abs(Y_new))
             norm = _rms(err / sc)
-        stage_bad = np.zeros(rows.size, dtype=bool)
-        for k in K[1:]:
-            stage_bad |= ~np.all(np.isfinite(k), axis=1)
+        stage_bad = ~np.all(np.isfinite(K[1:]), axis=(0, 2))
         if stage_bad.any():
             r = rows[stage_bad]
             esc = self._escaping(r, self.X[r])
@@ -588,7 +586,7 @@ class _Ensemble:
             ok = ~stage_bad
             rows, t, X, j, h, t_new, Y_new, norm = (rows[ok], t[ok], X[ok], j[ok], h[ok], t_new[ok], Y_new[ok],
                                                     norm[ok])
-            K = [k[ok] for k in K]
+            K = K[:, ok]
             if not rows.size:
                 return
         acc = norm < 1.0
@@ -610,7 +608,7 @@ class _Ensemble:
         self.h[ra] = ha * fa
         self.nsteps[ra] += 1
         X, t, j, t_new, Y_new = X[acc], t[acc], j[acc], t_new[acc], Y_new[acc]
-        K = [k[acc] for k in K]
+        K = K[:, acc]
         # stall: many consecutive steps far below the flow's largest
         self.h_big[ra] = np.maximum(self.h_big[ra], ha)
         sm = ha < _STALL_RATIO * self.h_big[ra]
@@ -620,10 +618,7 @@ class _Ensemble:
         r2 = Y_new - X
         r3 = hcol * K[0] - r2
         r4 = r2 - hcol * K[6] - r3
-        r5 = K[0] * _D[0]
-        for q in range(2, 7):
-            r5 = r5 + K[q] * _D[q]
-        r5 = hcol * r5
+        r5 = hcol * (_D @ K.reshape(7, -1)).reshape(Y_new.shape)
         dense = _Dense(t, ha, X, r2, r3, r4, r5)
         self._events(ra, t, j, t_new, Y_new, K[6], dense)
 
