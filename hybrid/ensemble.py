@@ -49,9 +49,10 @@ Different:
 * no grazing search: a crossing is seen when a sample of the guard has changed sign, so a
   tangential touch of D or a thin D crossed twice between two samples is missed (bound
   ``max_step``);
-* the half-open rule treats the jump guard as one atom: right after a jump a member is in D
-  when its guard is ``< -set_tol``, or within ``set_tol`` of zero and moved there by the jump
-  (by more than ``set_tol``);
+* the half-open rule applies to the parts of D the jump guard returns (its columns, D being
+  their union), not to the atoms of a :class:`hybrid.sets.Set`: right after a jump a member is
+  in D when a part is ``< -set_tol``, or within ``set_tol`` of zero and moved there by the jump
+  (by more than ``set_tol``); an intersection written with ``np.maximum`` is one part;
 * one common ``t_span`` and ``j0`` for all members;
 * solutions carry samples only (no dense output: ``FlowSegment.dense`` is None), and empty jump
   labels.
@@ -119,7 +120,10 @@ class VectorizedSystem:
         ``G(X, t, j, p) -> (m, n)``: the states after a jump, called on the rows that jump.
     jump_guard : callable
         ``hD(X, t, j, p) -> (m,)``: D is ``{hD <= 0}`` (as :class:`hybrid.sets.Sublevel`);
-        combine conditions with ``np.maximum`` (and) and ``np.minimum`` (or).
+        combine conditions with ``np.maximum`` (and) and ``np.minimum`` (or). Or ``(m, k)``:
+        D is the union of the ``k`` parts ``{hD[:, i] <= 0}``, and the half-open rule after a
+        jump applies to each part on its own (so ``D = {1} ∪ {2}`` works as in
+        :func:`hybrid.solve`); the number of parts must not change.
     flow_guard : callable, optional
         ``hC(X, t, j, p) -> (m,)``: C is ``{hC <= 0}``; None means C is everywhere.
     state_names, state_units : sequence of str, optional
@@ -199,20 +203,20 @@ def _call_map(fn, what, X, t, j, p, members):
     return out
 
 
-def _call_guard(fn, what, X, t, j, p, members):
+def _call_guard(fn, what, X, t, j, p, members, atoms=False):
     m = X.shape[0]
     try:
         out = fn(X, t, j, p)
     except Exception as exc:  # noqa: BLE001
         raise _note(exc, what, members, t)
+    want = f"({m},) (one value per member)" + (f" or ({m}, k) (k parts of a union)" if atoms else "")
     try:
         out = np.asarray(out, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{what} must return an array of shape ({m},) (one value per member); it returned "
+        raise TypeError(f"{what} must return an array of shape {want}; it returned "
                         f"{type(out).__name__} {out!r:.80}") from None
-    if out.shape != (m,):
-        raise ValueError(f"{what} returned shape {out.shape} for {m} member(s); expected ({m},) (one value "
-                         "per member)")
+    if out.shape != (m,) and not (atoms and out.ndim == 2 and out.shape[0] == m and out.shape[1] >= 1):
+        raise ValueError(f"{what} returned shape {out.shape} for {m} member(s); expected {want}")
     return out
 
 
@@ -355,6 +359,7 @@ class _Ensemble:
     def __init__(self, system, X0, t0, tf, j_max, j0, P, rtol, atol, max_step, first_step, event_scan, set_tol,
                  zeno_jumps, zeno_ratio, max_steps):
         self.sys = system
+        self._k = None                          # parts of the jump guard (columns it returns)
         self.N, self.n = X0.shape
         N = self.N
         self.t0, self.tf, self.j_max, self.j0, self.P = t0, tf, j_max, j0, P
@@ -401,7 +406,20 @@ class _Ensemble:
         return _call_map(self.sys.flow_map, "flow_map", X, t, j, self._p(rows), rows)
 
     def _hd(self, X, t, j, rows):
-        return _call_guard(self.sys.jump_guard, "jump_guard", X, t, j, self._p(rows), rows)
+        """D's guard: the jump guard, or the smallest of its parts (D is their union)."""
+        g = self._hd_parts(X, t, j, rows)
+        return g[:, 0] if g.shape[1] == 1 else np.min(g, axis=1)
+
+    def _hd_parts(self, X, t, j, rows):
+        g = _call_guard(self.sys.jump_guard, "jump_guard", X, t, j, self._p(rows), rows, atoms=True)
+        if g.ndim == 1:
+            g = g[:, None]
+        if self._k is None:
+            self._k = g.shape[1]
+        elif g.shape[1] != self._k:
+            raise ValueError(f"jump_guard returned {g.shape[1]} parts for {g.shape[0]} member(s); it returned "
+                             f"{self._k} before (the number of parts must not change during a run)")
+        return g
 
     def _hc(self, X, t, j, rows):
         if self.sys.flow_guard is None:
@@ -786,7 +804,7 @@ class _Ensemble:
         if not rows.size:
             return rows, None, None, None
         X, t, j = self.X[rows], self.t[rows], self.j[rows]
-        gd_before = self._hd(X, t, j, rows)
+        gd_before = self._hd_parts(X, t, j, rows)
         Xp = _call_map(self.sys.jump_map, "jump_map", X, t, j, self._p(rows), rows)
         L = t - self.flow_start[rows]
         jn = j + 1
@@ -813,8 +831,12 @@ class _Ensemble:
         if not rows.size:
             return rows, None, None, None
         gc = self._hc(Xp, t, jn, rows)
-        gd = self._hd(Xp, t, jn, rows)
-        in_d = (gd < -tol) | ((gd <= tol) & (np.abs(gd - gd_before) > tol))
+        parts = self._hd_parts(Xp, t, jn, rows)
+        # half-open, part by part: a part satisfied by more than set_tol, or moved onto its
+        # boundary by the jump; one that sat on its boundary before and after does not count
+        sat = (parts < -tol) | ((parts <= tol) & (np.abs(parts - gd_before) > tol))
+        in_d = np.any(sat, axis=1)
+        gd = np.min(parts, axis=1)
         return rows, gc, gd, in_d
 
     def _zeno(self, rows, L, t, X):

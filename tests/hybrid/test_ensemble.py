@@ -282,8 +282,8 @@ def test_bad_input_is_named():
     with pytest.raises(ValueError, match=r"jump_map returned shape \(2,\)"):
         hybrid.solve_ensemble(wrong_g, [[-1.0, 0.0]], (0, 1))
     wrong_h = hybrid.VectorizedSystem(lambda X, t, j, p: np.ones_like(X), lambda X, t, j, p: X,
-                                      lambda X, t, j, p: X[:, :1])
-    with pytest.raises(ValueError, match=r"jump_guard returned shape \(1, 1\)"):
+                                      lambda X, t, j, p: np.zeros(len(X) + 1))
+    with pytest.raises(ValueError, match=r"jump_guard returned shape \(2,\) for 1 member"):
         hybrid.solve_ensemble(wrong_h, [[1.0, 0.0]], (0, 1))
     wrong_c = hybrid.VectorizedSystem(lambda X, t, j, p: np.ones_like(X), lambda X, t, j, p: X,
                                       lambda X, t, j, p: X[:, 0], flow_guard=lambda X, t, j, p: "in C")
@@ -328,3 +328,28 @@ def test_docstring_examples_run():
     import hybrid.ensemble
     result = doctest.testmod(hybrid.ensemble, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted >= 3 and result.failed == 0
+
+
+def test_union_of_parts_hyeq_example_1_8():
+    """D = {1} ∪ {2} as two parts: from x0 = 1 jump priority jumps 1, 2, 1, 2, ... at t = 0."""
+    from hybrid.examples import priority
+    parts = hybrid.VectorizedSystem(
+        lambda X, t, j, p: -X, lambda X, t, j, p: 1.0 + np.mod(X, 2.0),
+        jump_guard=lambda X, t, j, p: np.abs(X - np.array([1.0, 2.0])),          # (m, 2): x = 1, x = 2
+        flow_guard=lambda X, t, j, p: np.maximum(-X[:, 0], X[:, 0] - 1.0))
+    s = hybrid.solve_ensemble(parts, [[1.0], [0.5]], (0.0, 5.0), j_max=10)
+    r = hybrid.solve(priority.system(), [1.0], (0.0, 5.0), j_max=10)
+    assert s[0].termination is r.termination is TC.J_END
+    np.testing.assert_array_equal(s[0].x[:, 0], r.x[:, 0])
+    np.testing.assert_array_equal(s[0].x[:, 0], [1.0, 2.0] * 5 + [1.0])
+    # from 0.5 it flows exp(-t) and never reaches D again
+    assert s[1].termination is TC.T_END and s[1].jump_count == 0
+    assert s[1].x_final[0] == pytest.approx(0.5 * math.exp(-5.0), rel=1e-5)
+    # one part (the union folded into np.minimum) cannot tell the two boundaries apart
+    one = hybrid.VectorizedSystem(parts.flow_map, parts.jump_map,
+                                  jump_guard=lambda X, t, j, p: np.min(np.abs(X - np.array([1.0, 2.0])), axis=1),
+                                  flow_guard=parts.flow_guard)
+    assert hybrid.solve_ensemble(one, [[1.0]], (0.0, 5.0), j_max=10)[0].termination is TC.NOT_IN_C_OR_D
+    bad = hybrid.VectorizedSystem(parts.flow_map, parts.jump_map, lambda X, t, j, p: np.zeros((len(X), 2, 1)))
+    with pytest.raises(ValueError, match=r"jump_guard returned shape \(1, 2, 1\).*or \(1, k\)"):
+        hybrid.solve_ensemble(bad, [[1.0]], (0.0, 1.0))
