@@ -33,7 +33,7 @@ Same: membership ``guard <= set_tol``; jump priority in C ∩ D; a flow stops wh
 turns ``<= 0`` (enters D) or the C guard turns ``> 0`` (leaves C; then it jumps if in D within
 ``set_tol``, else ends NOT_IN_C_OR_D); each accepted step is sampled at ``event_scan`` interior
 points of its dense output and its end; the crossing is located on the member's own dense
-output by the Illinois variant of regula falsi to two ulps of t (for leaving C a point that has
+output by regula falsi to two ulps of t (for leaving C a point that has
 left); the half-open restart after a jump; the Zeno rule on flow lengths (an accumulation after
 >= 10 non-increasing flows with a geometric trend, ``zeno_ratio``, ``zeno_jumps`` and the
 repeating-state test for bursts, all relative to ``spacing(t)``, never to ``t_span``); the
@@ -49,6 +49,11 @@ Different:
 * no grazing search: a crossing is seen when a sample of the guard has changed sign, so a
   tangential touch of D or a thin D crossed twice between two samples is missed (bound
   ``max_step``);
+* the crossing is located by regula falsi with the Anderson-Bjorck scaling of the end that stays
+  (N. Anderson, A. Bjorck, BIT 13 (1973) 253-264) and Dekker's rule that no trial point comes
+  within the tolerance of an end (T. J. Dekker 1969, as in Brent's method), where
+  :func:`hybrid.solve` uses the Illinois scaling: both stop within two ulps of t, so event
+  times differ by at most a few ulps from that source;
 * the half-open rule applies to the parts of D the jump guard returns (its columns, D being
   their union), not to the atoms of a :class:`hybrid.sets.Set`: right after a jump a member is
   in D when a part is ``< -set_tol``, or within ``set_tol`` of zero and moved there by the jump
@@ -737,7 +742,7 @@ class _Ensemble:
             self._decide(rj, np.zeros(rj.size), np.full(rj.size, -np.inf), np.ones(rj.size, dtype=bool))
 
     def _locate(self, guard, dense, rows, j, ta, tb, rising):
-        """Times in (ta, tb] where ``guard`` along each row's dense output crosses 0 (Illinois, vectorised).
+        """Times in (ta, tb] where ``guard`` along each row's dense output crosses 0 (regula falsi, vectorised).
 
         ``rising``: from <= 0 to > 0 (leaving C; the point returned has crossed), otherwise from
         > 0 to <= 0 (entering D; the point nearest the root). As ``hybrid.solver._Run._locate``.
