@@ -94,9 +94,6 @@ _E = _B - _BHAT
 _D = np.array([-12715105075 / 11282082432, 0.0, 87487479700 / 32700410799, -10690763975 / 1880347072,
                701980252875 / 199316789632, -1453857185 / 822651844, 69997945 / 29380423])
 
-#: the rows of A as arrays padded to 7 (for the contraction over stages)
-_A_ROWS = np.array([list(r) + [0.0] * (7 - len(r)) for r in _A])
-
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 _EXPONENT = -1.0 / 5.0          # 1 / (order of the error estimate + 1)
 _EPS = np.finfo(float).eps
@@ -578,17 +575,17 @@ class _Ensemble:
         t_new = np.where(t_new > self.tf, self.tf, t_new)
         h = t_new - t
         hc = h[:, None]
-        K = np.zeros((7,) + X.shape)          # the stages, K[0] = f(t, X) carried from the last step
+        K = np.empty((7,) + X.shape)          # the stages, K[0] = f(t, X) carried from the last step
         K[0] = self.F0[rows]
-        Kf = K.reshape(7, -1)                  # a view: one matrix product per stage
-        shape = X.shape
+        # Sums over stages are accumulated element by element in a fixed order (no matrix
+        # product: BLAS may sum in an order that depends on the number of rows), so that a
+        # member's result does not depend on the other members, to the last bit.
         with np.errstate(invalid="ignore", over="ignore"):
             for s in range(1, 7):
-                # Y = X + h sum_q a_sq K_q (the stages not yet computed are zero, as their a_sq)
-                Y = X + hc * (_A_ROWS[s] @ Kf).reshape(shape)
+                Y = X + hc * _combine(_A[s], K)
                 K[s] = self._f(Y, t + _C[s] * h, j, rows)
             Y_new = Y                         # the last row of A is the 5th-order weights (FSAL)
-            err = hc * (_E @ Kf).reshape(shape)
+            err = hc * _combine(_E, K)
             sc = self.atol + self.rtol * np.maximum(np.abs(X), np.abs(Y_new))
             norm = _rms(err / sc)
         stage_bad = ~np.all(np.isfinite(K[1:]), axis=(0, 2))
@@ -641,7 +638,7 @@ class _Ensemble:
         r2 = Y_new - X
         r3 = hcol * K[0] - r2
         r4 = r2 - hcol * K[6] - r3
-        r5 = hcol * (_D @ K.reshape(7, -1)).reshape(Y_new.shape)
+        r5 = hcol * _combine(_D, K)
         dense = _Dense(t, ha, X, r2, r3, r4, r5)
         self._events(ra, t, j, t_new, Y_new, K[6], dense)
 
@@ -930,6 +927,15 @@ class _Ensemble:
                                        int(self.nfev[m]), int(self.nsteps[m]), state_units=s.state_units,
                                        time_unit=s.time_unit, zeno_time=self.zeno_time[m]))
         return sols
+
+
+def _combine(w, K):
+    """``sum_q w[q] K[q]`` over the nonzero weights, in stage order."""
+    acc = None
+    for q, wq in enumerate(w):
+        if wq != 0.0:
+            acc = wq * K[q] if acc is None else acc + wq * K[q]
+    return acc
 
 
 class _Dense:

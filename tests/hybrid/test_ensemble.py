@@ -353,3 +353,19 @@ def test_union_of_parts_hyeq_example_1_8():
     bad = hybrid.VectorizedSystem(parts.flow_map, parts.jump_map, lambda X, t, j, p: np.zeros((len(X), 2, 1)))
     with pytest.raises(ValueError, match=r"jump_guard returned shape \(1, 2, 1\).*or \(1, k\)"):
         hybrid.solve_ensemble(bad, [[1.0]], (0.0, 1.0))
+
+
+def test_a_member_does_not_depend_on_the_others():
+    """Lockstep is bookkeeping only: a member solved in a crowd is the member solved alone."""
+    rng = np.random.default_rng(7)
+    N = 40
+    lam, h0 = rng.uniform(0.4, 0.9, N), rng.uniform(0.3, 2.0, N)
+    X0 = np.c_[h0, np.zeros(N)]
+    crowd = hybrid.solve_ensemble(balls(), X0, (0.0, 12.0), p=lam[:, None])
+    for m in (0, 17, 39):
+        alone = hybrid.solve_ensemble(balls(), X0[m:m + 1], (0.0, 12.0), p=lam[m:m + 1, None])[0]
+        assert alone.termination is crowd[m].termination
+        assert alone.jump_count == crowd[m].jump_count and alone.nsteps == crowd[m].nsteps
+        # bit for bit: the solver's arithmetic is element by element (and so are these maps)
+        np.testing.assert_array_equal(alone.t, crowd[m].t)
+        np.testing.assert_array_equal(alone.x, crowd[m].x)
