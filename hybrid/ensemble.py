@@ -59,8 +59,8 @@ Different:
   in D when a part is ``< -set_tol``, or within ``set_tol`` of zero and moved there by the jump
   (by more than ``set_tol``); an intersection written with ``np.maximum`` is one part;
 * one common ``t_span`` and ``j0`` for all members;
-* solutions carry samples only (no dense output: ``FlowSegment.dense`` is None), and empty jump
-  labels.
+* dense output only on request (``dense_output=False`` by default, where :func:`hybrid.solve` has
+  True), and empty jump labels.
 """
 
 from __future__ import annotations
@@ -231,7 +231,7 @@ def _positive_real(v):
 
 
 def _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, event_scan, set_tol, zeno_jumps,
-           zeno_ratio, max_steps):
+           zeno_ratio, max_steps, dense_output):
     if not isinstance(system, VectorizedSystem):
         raise TypeError(f"system must be a hybrid.VectorizedSystem, got {type(system).__name__} (a scalar "
                         "hybrid.HybridSystem is solved by hybrid.solve)")
@@ -297,11 +297,14 @@ def _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, e
         raise ValueError(f"zeno_ratio must be a number in (0, 1), got {zeno_ratio!r}")
     if not isinstance(max_steps, numbers.Integral) or isinstance(max_steps, bool) or max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+    if not isinstance(dense_output, (bool, np.bool_)):
+        raise TypeError(f"dense_output must be True or False, got {dense_output!r}")
     return X0, t0, tf, P, np.broadcast_to(a, (n,)).copy()
 
 
 def solve_ensemble(system, x0, t_span, j_max=10**6, *, p=None, j0=0, rtol=1e-6, atol=1e-9, max_step=np.inf,
-                   first_step=None, event_scan=4, set_tol=1e-9, zeno_jumps=50, zeno_ratio=1e-6, max_steps=10**6):
+                   first_step=None, event_scan=4, set_tol=1e-9, zeno_jumps=50, zeno_ratio=1e-6, max_steps=10**6,
+                   dense_output=False):
     """Solve N members of a vectorised hybrid system in lockstep; one :class:`HybridSolution` each.
 
     Parameters
@@ -336,13 +339,19 @@ def solve_ensemble(system, x0, t_span, j_max=10**6, *, p=None, j0=0, rtol=1e-6, 
         when the extrapolated time left is at most ``zeno_ratio`` of the contracting run.
     max_steps : int
         Accepted steps per member after which it ends STEP_LIMIT.
+    dense_output : bool
+        Keep each step's interpolant, so that every flow segment of a solution is continuous
+        (``segment(t)``, ``solution.interpolate``, refined plots, the ``check_flow_map``
+        oracle). Off by default: it keeps ``5 n + 2`` numbers per sample.
 
     Returns
     -------
     list of HybridSolution
         In the order of the rows of ``x0``; each with samples ``t``, ``j``, ``x`` (step ends,
         event points, post-jump states), ``termination``, ``message``, ``nfev`` (flow-map rows
-        evaluated for that member), ``nsteps`` and, for ZENO, ``zeno_time``. No dense output.
+        evaluated for that member), ``nsteps`` and, for ZENO, ``zeno_time``; with
+        ``dense_output`` each segment's ``dense`` is the DOPRI5 interpolant of its steps
+        (called like scipy's ``OdeSolution``), else None.
 
     Raises
     ------
@@ -351,15 +360,16 @@ def solve_ensemble(system, x0, t_span, j_max=10**6, *, p=None, j0=0, rtol=1e-6, 
         shape expected).
     """
     X0, t0, tf, P, atol = _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, event_scan,
-                                 set_tol, zeno_jumps, zeno_ratio, max_steps)
+                                 set_tol, zeno_jumps, zeno_ratio, max_steps, dense_output)
     rtol = max(float(rtol), 100 * _EPS)
     return _Ensemble(system, X0, t0, tf, j_max, int(j0), P, rtol, atol, float(max_step), first_step,
-                     int(event_scan), float(set_tol), int(zeno_jumps), float(zeno_ratio), int(max_steps)).run()
+                     int(event_scan), float(set_tol), int(zeno_jumps), float(zeno_ratio), int(max_steps),
+                     bool(dense_output)).run()
 
 
 class _Ensemble:
     def __init__(self, system, X0, t0, tf, j_max, j0, P, rtol, atol, max_step, first_step, event_scan, set_tol,
-                 zeno_jumps, zeno_ratio, max_steps):
+                 zeno_jumps, zeno_ratio, max_steps, keep_dense):
         self.sys = system
         self._k = None                          # parts of the jump guard (columns it returns)
         self.N, self.n = X0.shape
@@ -396,8 +406,11 @@ class _Ensemble:
         self.message = [""] * N
         self.zeno_time = [None] * N
         self.done = np.zeros(N, dtype=bool)
-        # samples: chunks of (member, t, j, x) in time order per member
+        # samples: chunks of (member, t, j, x) in time order per member, and with keep_dense the
+        # interpolant of the step that ended at each sample (NaN for a flow's first sample)
         self.rec = []
+        self.keep_dense = keep_dense
+        self.rec_dense = []
 
     # -- helpers ------------------------------------------------------------------------
     def _p(self, rows):
@@ -428,9 +441,11 @@ class _Ensemble:
             return np.full(X.shape[0], -np.inf)
         return _call_guard(self.sys.flow_guard, "flow_guard", X, t, j, self._p(rows), rows)
 
-    def _record(self, rows, t, j, X):
+    def _record(self, rows, t, j, X, coef=None):
         if rows.size:
             self.rec.append((rows, np.array(t, dtype=float), np.array(j, dtype=np.int64), np.array(X, dtype=float)))
+            if self.keep_dense:
+                self.rec_dense.append(np.full((rows.size, 2 + 5 * self.n), np.nan) if coef is None else coef)
 
     def _end(self, rows, cause, messages, zeno_times=None):
         for k, m in enumerate(rows.tolist()):
@@ -678,7 +693,8 @@ class _Ensemble:
         if plain.any():
             rp = rows[plain]
             self.t[rp], self.X[rp], self.F0[rp] = t_new[plain], Y_new[plain], F_new[plain]
-            self._record(rp, t_new[plain], j[plain], Y_new[plain])
+            self._record(rp, t_new[plain], j[plain], Y_new[plain],
+                         dense.coef(np.nonzero(plain)[0]) if self.keep_dense else None)
             stall = self.small[rp] >= _STALL_STEPS
             if stall.any():
                 rs = rp[stall]
@@ -722,7 +738,7 @@ class _Ensemble:
         xe = sub.at_t(te)
         # record the event point (unless it is the step's start, already recorded)
         new = te != t_old[hi]
-        self._record(rh[new], te[new], jh[new], xe[new])
+        self._record(rh[new], te[new], jh[new], xe[new], sub.coef(np.nonzero(new)[0]) if self.keep_dense else None)
         self.t[rh], self.X[rh] = te, xe
         L = te - self.flow_start[rh]
         self.last_L[rh] = np.maximum(self.last_L[rh], L)
@@ -912,6 +928,7 @@ class _Ensemble:
         counts = np.bincount(M, minlength=self.N)
         bounds = np.r_[0, np.cumsum(counts)]
         T, J, X = T[order], J[order], X[order]
+        C = np.concatenate(self.rec_dense, axis=0)[order] if self.keep_dense else None
         s = self.sys
         sols = []
         for m in range(self.N):
@@ -922,11 +939,41 @@ class _Ensemble:
             # the flow segments as read-only views of the member's arrays (no copy per segment)
             cuts = np.r_[0, np.flatnonzero(np.diff(jj)) + 1, t.size].tolist()
             jl = jj.tolist()
-            segs = [FlowSegment(jl[c0], t[c0:c1], x[c0:c1], None) for c0, c1 in zip(cuts[:-1], cuts[1:])]
+            if C is None:
+                segs = [FlowSegment(jl[c0], t[c0:c1], x[c0:c1], None) for c0, c1 in zip(cuts[:-1], cuts[1:])]
+            else:
+                Cm = C[a:b]
+                segs = [FlowSegment(jl[c0], t[c0:c1], x[c0:c1],
+                                    _SegmentDense(t[c0:c1], Cm[c0 + 1:c1], self.n) if c1 - c0 > 1 else None)
+                        for c0, c1 in zip(cuts[:-1], cuts[1:])]
             sols.append(HybridSolution(t, jj, x, self.cause[m], self.message[m], segs, s.state_names,
                                        int(self.nfev[m]), int(self.nsteps[m]), state_units=s.state_units,
                                        time_unit=s.time_unit, zeno_time=self.zeno_time[m]))
         return sols
+
+
+class _SegmentDense:
+    """A flow segment's continuous extension: the DOPRI5 interpolant of each of its steps.
+
+    Called like scipy's ``OdeSolution``: ``dense(t)`` is ``(n,)`` for a scalar ``t`` and
+    ``(n, len(t))`` for an array.
+    """
+
+    __slots__ = ("ts", "c", "n")
+
+    def __init__(self, ts, c, n):
+        self.ts, self.c, self.n = ts, c, n
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        tt = np.atleast_1d(t).ravel()
+        k = np.clip(np.searchsorted(self.ts, tt, side="right") - 1, 0, len(self.c) - 1)
+        c, n = self.c[k], self.n
+        th = ((tt - c[:, 0]) / c[:, 1])[:, None]
+        s = 1.0 - th
+        r1, r2, r3, r4, r5 = (c[:, 2 + i * n:2 + (i + 1) * n] for i in range(5))
+        y = r1 + th * (r2 + s * (r3 + th * (r4 + s * r5)))
+        return y[0] if t.ndim == 0 else y.T
 
 
 def _combine(w, K):
@@ -955,6 +1002,11 @@ class _Dense:
         th = ((t - self.t0) / self.h)[:, None]
         s = 1.0 - th
         return self.r1 + th * (self.r2 + s * (self.r3 + th * (self.r4 + s * self.r5)))
+
+    def coef(self, idx):
+        """The rows ``idx`` as one array ``[t_old, h, r1, ..., r5]`` each (for a solution's dense output)."""
+        return np.concatenate([self.t0[idx, None], self.h[idx, None], self.r1[idx], self.r2[idx], self.r3[idx],
+                               self.r4[idx], self.r5[idx]], axis=1)
 
     def at(self, idx, t, rep):
         """``rep`` times per row, given as ``rep`` blocks of all rows: shape (rep * m, n)."""

@@ -369,3 +369,28 @@ def test_a_member_does_not_depend_on_the_others():
         # bit for bit: the solver's arithmetic is element by element (and so are these maps)
         np.testing.assert_array_equal(alone.t, crowd[m].t)
         np.testing.assert_array_equal(alone.x, crowd[m].x)
+
+
+def test_dense_output_on_request():
+    Ts = np.array([0.1, 0.13])
+    sols = hybrid.solve_ensemble(loops(), np.tile(sampled_data.x0, (2, 1)), (0.0, 1.0), p=Ts[:, None],
+                                 dense_output=True, **TIGHT)
+    for sol, T in zip(sols, Ts):
+        assert all(seg.dense is not None for seg in sol.segments if seg.t.size > 1)
+        check_solution(sol, sampled_data.system(Ts=T))            # with the flow-map oracle
+        for seg in sol.segments:
+            if seg.t.size > 1:
+                # through its samples, and the timer tau = t - t_start in between
+                np.testing.assert_allclose(seg(seg.t), seg.x, rtol=1e-12, atol=1e-14)
+                tm = 0.5 * (seg.t[:-1] + seg.t[1:])
+                np.testing.assert_allclose(seg(tm)[:, 2], tm - seg.t_start, rtol=1e-12, atol=1e-14)
+    # the ball: the interpolant of a quadratic flight is the flight itself
+    s = hybrid.solve_ensemble(balls(), [[1.0, 0.0]], (0.0, 2.0), p=[[0.8]], dense_output=True)[0]
+    seg = s.segment(1)
+    tk, vk = seg.t_start, seg.x[0, 1]
+    tt = np.linspace(seg.t_start, seg.t_end, 7)
+    np.testing.assert_allclose(seg(tt)[:, 0], vk * (tt - tk) - 0.5 * G * (tt - tk) ** 2, rtol=1e-9, atol=1e-12)
+    assert np.allclose(s.interpolate(float(tt[3]), 1), seg(tt[3]))
+    assert hybrid.solve_ensemble(balls(), [[1.0, 0.0]], (0.0, 2.0), p=[[0.8]])[0].segments[1].dense is None
+    with pytest.raises(TypeError, match="dense_output"):
+        hybrid.solve_ensemble(balls(), [[1.0, 0.0]], (0.0, 2.0), p=[[0.8]], dense_output="yes")
