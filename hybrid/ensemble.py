@@ -807,7 +807,7 @@ class _Ensemble:
             if q.size:
                 dq, jq, rq = dense.take(q), j[q], rows[q]
                 out[q] = _illinois(lambda s: guard(dq.at_t(s), s, jq, rq), ta[q], tb[q], ga[q], gb,
-                                   crossed=rising)
+                                   crossed=rising, tol=self.tol)
         return out
 
     # -- jumps ----------------------------------------------------------------------------
@@ -1014,7 +1014,7 @@ class _Dense:
         return d.at_t(t)
 
 
-def _illinois(g, a, b, ga, gb, crossed):
+def _illinois(g, a, b, ga, gb, crossed, tol=np.inf):
     """Vectorised ``hybrid.solver._illinois``: the crossing of ``g`` in ``(a, b]`` per row.
 
     ``g(s)`` evaluates every row at its time ``s[row]`` (rows already converged are evaluated
@@ -1077,11 +1077,14 @@ def _illinois(g, a, b, ga, gb, crossed):
             z = cand & (gc == 0.0)
             best = np.where(z, c, best)
             on_b = (gc > 0.0) == b_pos
-            better = cand & ~z & (on_b | (not crossed)) & ((np.abs(gc) < gbest) | (on_b & (np.abs(gc) <= gbest)))
+            # a candidate on a's side only within tol of zero (as hybrid.solver._illinois: where the
+            # guard steps across zero, the point before the step is not in the set)
+            better = cand & ~z & (on_b | ((not crossed) & (np.abs(gc) <= tol))) \
+                & ((np.abs(gc) < gbest) | (on_b & (np.abs(gc) <= gbest)))
             best = np.where(better, c, best)
             gbest = np.where(better, np.abs(gc), gbest)
             rest &= ~z
     if not crossed:
-        use_a = rest & (np.abs(ga) < gbest)
+        use_a = rest & (np.abs(ga) < gbest) & (np.abs(ga) <= tol)
         best = np.where(use_a, a, best)
     return best

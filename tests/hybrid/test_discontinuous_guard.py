@@ -49,3 +49,25 @@ def test_same_from_a_continued_solution():
     a = hybrid.solve(H, [0.0, 0.0], (0.0, T_STEP - 0.25), j_max=100)
     b = hybrid.solve(H, a, 3.0)
     assert str(b.termination) == "T_END" and b.jump_count == 1
+
+
+def test_the_ensemble_takes_the_jump_inside_d_too():
+    # the same system, vectorised, for three members with steps at different clock values
+    steps = np.array([1.7, 0.9, 2.3])
+
+    def F(X, t, j, p):
+        return np.column_stack([np.ones(len(X)), np.zeros(len(X))])
+
+    def guard(X, t, j, p):
+        on = X[:, 0] >= p[:, 0]
+        return np.where(X[:, 1] > 0.5, 1.0, np.where(on, -1.0, 0.1))
+
+    def G(X, t, j, p):
+        return np.column_stack([X[:, 0], np.where(X[:, 0] >= p[:, 0], 1.0, X[:, 1])])
+
+    sys_ = hybrid.VectorizedSystem(F, G, guard, state_names=("tau", "flag"))
+    sols = hybrid.solve_ensemble(sys_, np.zeros((3, 2)), (0.0, 3.0), 100, p=steps[:, None])
+    for T, sol in zip(steps, sols):
+        assert str(sol.termination) == "T_END" and sol.jump_count == 1
+        (i,) = sol.jump_indices
+        assert sol.x[i][0] >= T and sol.x[i + 1][1] == 1.0
