@@ -150,6 +150,76 @@ class ClosedLoop:
         col = self.index(f"{self.ctrl_name}.{spec.mode_state}")
         return np.rint(X[:, col]).astype(int)
 
+    def _ctrl_input_rows(self):
+        """Plant-output indices that form the controller's input, or None.
+
+        Read from the composite's own wiring (``system.connections``): when every controller input
+        is driven by one named output of the plant, and the plant's output is a function of its
+        state alone (no feedthrough; a block written on lists), the controller's input at a state is those entries of
+        ``plant.output``, the very values :meth:`hybrid.composite.CompositeSystem.inputs` routes
+        (same floats, fewer calls). Otherwise (an observer, a custom wiring) None: use ``inputs``.
+        """
+        if hasattr(self, "_ctrl_rows"):
+            return self._ctrl_rows
+        rows = None
+        psub, csub = self.plant_subsystem, self.ctrl_subsystem
+        if psub is not None and csub is not None and psub.lists and not psub.feedthrough \
+                and psub.output is not None and getattr(psub, "_output_of_u", None) is None:
+            src = {dst: s for s, dst in self.system.connections}
+            onames = tuple(psub.output_names)
+            rows = []
+            for sig in csub.input_names:
+                s = src.get(f"{self.ctrl_name}.{sig}")
+                name = s[len(psub.name) + 1:] if s is not None and s.startswith(psub.name + ".") else None
+                if name is None or name not in onames or onames.count(name) != 1:
+                    rows = None
+                    break
+                rows.append(onames.index(name))
+            if rows is not None and len(rows) != csub.input_dim:
+                rows = None
+        self._ctrl_rows = rows
+        return rows
+
+    def _sample_signals(self, X):
+        """The per-sample signals (those :meth:`signals` reads from the models) at states ``X`` (n, dim).
+
+        Each row depends only on its own state: ``tau_c, tau_pid, tau_wind, tau_quay`` (n, 3),
+        ``penetration`` (n, walls) and ``in_contact`` (n, walls, bool).
+        """
+        ps, cs = self.plant_slice, self.ctrl_slice
+        n = X.shape[0]
+        nw = len(self.walls)
+        plant = self.plant
+        thesis = isinstance(self.controller, DockingController)
+        rows = self._ctrl_input_rows() if thesis else None
+        command = self.controller.command if thesis else None
+        out_fn = self.plant_subsystem.output if rows is not None else None
+        tc, td, wd, ct, pe, ic = [], [], [], [], [], []
+        for xl in X.tolist():
+            xp = xl[ps]
+            if thesis:
+                if rows is not None:
+                    y = out_fn(xp)
+                    u = [y[i] for i in rows]
+                else:
+                    u = np.asarray(self.controller_input(np.asarray(xl, dtype=float)), dtype=float).tolist()
+                c, d = command(xl[cs], u)
+                tc.append(c)
+                td.append(d)
+            else:
+                c = self.system.inputs(np.asarray(xl, dtype=float))["plant"]
+                tc.append(c)
+                td.append(c)
+            wd.append(plant.wind_body(xp))
+            ct.append(plant.contact_force(xp))
+            outs = plant.contact(xp)
+            pe.append([o.penetration for o in outs])
+            ic.append([bool(o.in_contact) for o in outs])
+
+        def arr(v, m, dtype=float):
+            return np.array(v, dtype=dtype).reshape(n, m)
+        return (arr(tc, 3), arr(td, 3), arr(wd, 3), arr(ct, 3), arr(pe, nw), arr(ic, nw, bool))
+
     def signals(self, sol):
         """Arrays over the samples of a solution (or any trajectory with ``t``, ``j``, ``x``).
 
@@ -161,29 +231,8 @@ class ClosedLoop:
         wall, > 0 past it) and ``in_contact`` (per wall).
         """
         X = np.asarray(sol.x)
-        ps, cs = self.plant_slice, self.ctrl_slice
-        n = X.shape[0]
-        tau_c = np.empty((n, 3))
-        tau_dp = np.empty((n, 3))
-        wind = np.empty((n, 3))
-        contact = np.empty((n, 3))
-        pen = np.empty((n, len(self.walls)))
-        in_contact = np.zeros((n, len(self.walls)), dtype=bool)
-        thesis = isinstance(self.controller, DockingController)
-        for k in range(n):
-            x = X[k]
-            if thesis:
-                u = self.controller_input(x)
-                c, d = self.controller.command(x[cs].tolist(), np.asarray(u, dtype=float).tolist())
-                tau_c[k], tau_dp[k] = c, d
-            else:
-                tau_c[k] = tau_dp[k] = self.system.inputs(x)["plant"]
-            xp = x[ps].tolist()
-            wind[k] = self.plant.wind_body(xp)
-            contact[k] = self.plant.contact_force(xp)
-            for i, o in enumerate(self.plant.contact(xp)):
-                pen[k, i] = o.penetration
-                in_contact[k, i] = o.in_contact
+        tau_c, tau_dp, wind, contact, pen, in_contact = self._sample_signals(X)
+        ps, n = self.plant_slice, X.shape[0]
         P = X[:, ps]
         ref = self.controller_spec.reference if self.controller_spec is not None else None
         if ref:

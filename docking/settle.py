@@ -59,7 +59,9 @@ def settled_stop(loop, judged=None):
     Returns
     -------
     callable or None
-        None where the rule cannot decide anything early (the controller declares no
+        ``stop(x, t, j)``, with ``stop.get_state()`` (a copy of what it has seen) and
+        ``stop.set_state(state)`` (continue from such a copy: a rule fed a prefix once serves
+        every run that continues that prefix). None where the rule cannot decide anything early (the controller declares no
         ``departed`` phase): run to ``t_end``.
     """
     judged = set(CRITERIA if judged is None else judged)
@@ -142,6 +144,18 @@ def settled_stop(loop, judged=None):
                 return False
         return True
 
+    def get_state():
+        """A copy of what the rule has seen so far (a dict; feed it to ``set_state``)."""
+        return {k: (list(v) if isinstance(v, list) else v) for k, v in st.items()}
+
+    def set_state(state):
+        """Continue from ``get_state()`` of a rule fed the same samples (a copy is taken)."""
+        if set(state) != set(st) or len(state["away"]) != nw:
+            raise ValueError(f"state must be a settled_stop state with keys {sorted(st)} "
+                             f"and {nw} wall flag(s), got keys {sorted(state)}")
+        st.update({k: (list(v) if isinstance(v, list) else v) for k, v in state.items()})
+
+    stop.get_state, stop.set_state = get_state, set_state
     return stop
 
 

@@ -91,6 +91,33 @@ def _family(scenario_name, overrides):
     return json.dumps([str(scenario_name), sorted((k, repr(v)) for k, v in rest.items())])
 
 
+class _Prefix(tuple):
+    """A cached prefix: the pair ``(loop, sol)`` (its closed loop and its solution of ``[0, t_b]``),
+    with what every run of the family would otherwise recompute on it, made once, on first use:
+
+    * ``reference``: the prefix loop's flow map and guards at the :data:`CHECK_POINTS` points
+      :func:`_same_before` compares (the prefix loop is fixed, so its side of the comparison is);
+    * ``signals``: ``loop.signals(sol)`` (:func:`_prefix_signals`);
+    * ``rules``: per judged criteria, whether the settled-stop rule fired on the prefix and its
+      state after the prefix's last sample (:func:`_prefix_rule`).
+    """
+
+    def __new__(cls, loop, sol):
+        self = super().__new__(cls, (loop, sol))
+        self.reference = None
+        self.signals = None
+        self.rules = {}
+        return self
+
+    @property
+    def loop(self):
+        return self[0]
+
+    @property
+    def sol(self):
+        return self[1]
+
+
 def _prefix(scenario_name, overrides, cfg, t_b):
     import hybrid
 
@@ -102,7 +129,7 @@ def _prefix(scenario_name, overrides, cfg, t_b):
         return hit
     loop = closed_loop.build(cfg)
     sol = hybrid.solve(loop.system, loop.x0, (0.0, float(t_b)), 100_000, **_solve_kw(loop))
-    hit = (loop, sol)
+    hit = _Prefix(loop, sol)
     _CACHE[key] = hit
     STATS["prefixes"] += 1
     while len(_CACHE) > PREFIX_CACHE_SIZE:
@@ -110,22 +137,129 @@ def _prefix(scenario_name, overrides, cfg, t_b):
     return hit
 
 
-def _same_before(loop_p, loop, sol):
-    """The two closed loops agree on the prefix: state names, x0, and f and both guards at its points."""
+def _check_indices(sol):
+    n = len(sol.t)
+    return sorted(set(np.linspace(0, n - 1, min(n, CHECK_POINTS)).astype(int).tolist()))
+
+
+def _values_at(system, sol, ks):
+    """``[(f, h_C, h_D)]`` of a system at the samples ``ks`` of a solution."""
+    hc, hd = system.flow_set.guard(), system.jump_set.guard()
+    out = []
+    for k in ks:
+        x, t, j = sol.x[k], float(sol.t[k]), int(sol.j[k])
+        out.append((np.asarray(system._f(x, t, j), dtype=float), float(hc(x, t, j)), float(hd(x, t, j))))
+    return out
+
+
+def _same_before(loop_p, loop, sol, reference=None):
+    """The two closed loops agree on the prefix: state names, x0, and f and both guards at its points.
+
+    ``reference``: ``_values_at(loop_p.system, sol, _check_indices(sol))`` when already computed
+    (the prefix loop's side of the comparison; a :class:`_Prefix` keeps it).
+    """
     if tuple(loop_p.state_names) != tuple(loop.state_names):
         return False
     if not np.array_equal(np.asarray(loop_p.x0, dtype=float), np.asarray(loop.x0, dtype=float)):
         return False
-    A, B = loop_p.system, loop.system
-    hcA, hdA, hcB, hdB = A.flow_set.guard(), A.jump_set.guard(), B.flow_set.guard(), B.jump_set.guard()
-    n = len(sol.t)
-    for k in sorted(set(np.linspace(0, n - 1, min(n, CHECK_POINTS)).astype(int).tolist())):
+    ks = _check_indices(sol)
+    if reference is None:
+        reference = _values_at(loop_p.system, sol, ks)
+    B = loop.system
+    hcB, hdB = B.flow_set.guard(), B.jump_set.guard()
+    for k, (fA, hcA, hdA) in zip(ks, reference):
         x, t, j = sol.x[k], float(sol.t[k]), int(sol.j[k])
-        if not np.array_equal(np.asarray(A._f(x, t, j), dtype=float), np.asarray(B._f(x, t, j), dtype=float)):
+        if not np.array_equal(fA, np.asarray(B._f(x, t, j), dtype=float)):
             return False
-        if float(hcA(x, t, j)) != float(hcB(x, t, j)) or float(hdA(x, t, j)) != float(hdB(x, t, j)):
+        if hcA != float(hcB(x, t, j)) or hdA != float(hdB(x, t, j)):
             return False
     return True
+
+
+def _wind_free_prefix(loop_p, loop, sol):
+    """True when the prefix's per-sample products (signals, the settle rule's state) made with
+    ``loop_p`` are those ``loop`` would make: provably, not by sampling.
+
+    Within a family (:func:`_family`) the two scenarios differ only in :data:`WIND_KEYS`. With
+    docking's own plant (:class:`docking.plant.Plant`, its :class:`docking.wind.Wind`) and the
+    thesis controller (which reads the wind only through the plant's ``Xw, Yw, Nw`` outputs), the
+    wind keys act only through ``Wind.speed_direction(t)``, which is 0 for ``t < onset`` whatever
+    they are; :meth:`Plant.wind_body` then returns exactly ``(0, 0, 0)``. So every per-sample
+    signal and the rule's contact tests are the same functions of the state at every prefix
+    sample whose plant time is before the onset (the onset itself is not a wind key; it is
+    compared too). The observer's noise seed is ``wind.seed``, but no signal reads the noise
+    (the observer's estimates are states). Any other plant or controller: False (recompute).
+    """
+    from ..plant import Plant
+    from ..supervisor import DockingController
+    from ..wind import Wind
+    for lp in (loop_p, loop):
+        spec = lp.controller_spec
+        if type(lp.plant) is not Plant or type(lp.plant.wind) is not Wind \
+                or not isinstance(lp.controller, DockingController) \
+                or spec is None or spec.make_plant is not None:
+            return False
+    onset = float(loop.plant.wind.onset)
+    if float(loop_p.plant.wind.onset) != onset:
+        return False
+    if tuple(loop_p.state_names) != tuple(loop.state_names):
+        return False
+    T = np.asarray(sol.x)[:, loop.index("plant.t")]
+    return bool(T.size) and bool(np.all(T < onset))
+
+
+def _prefix_signals(hit, loop):
+    """``loop.signals(hit.sol)``, made once per prefix when :func:`_wind_free_prefix` allows."""
+    if not _wind_free_prefix(hit.loop, loop, hit.sol):
+        return loop.signals(hit.sol)
+    if hit.signals is None:
+        hit.signals = hit.loop.signals(hit.sol)
+    return hit.signals
+
+
+def join_signals(Sa, Sb):
+    """The signals of ``join(a, b)`` from those of ``a`` and of ``b`` (``b``'s first sample is ``a``'s last).
+
+    Every entry of :meth:`docking.closed_loop.ClosedLoop.signals` is a per-sample function of
+    the state, so ``signals(join(a, b))`` is row-wise ``signals(a)`` followed by ``signals(b)[1:]``.
+    """
+    if set(Sa) != set(Sb):
+        raise ValueError(f"the two signal sets have different keys: {sorted(set(Sa) ^ set(Sb))}")
+    return {k: np.concatenate([np.asarray(Sa[k]), np.asarray(Sb[k])[1:]]) for k in Sa}
+
+
+def _prefix_rule(hit, loop, stop_rule):
+    """The settled-stop rule for ``loop``, fed the prefix's samples: ``(rule, fired)`` or ``(None, False)``.
+
+    The rule keeps state (:func:`docking.settle.settled_stop`). Where :func:`_wind_free_prefix`
+    holds, its state after the prefix is the same for every run of the family, so the prefix is
+    fed once and each run's rule starts from a copy of that state; otherwise it is fed here.
+    """
+    from ..settle import settled_stop
+    rule = settled_stop(loop, stop_rule)
+    if rule is None:
+        return None, False
+    pre = hit.sol
+    key = None if stop_rule is None else tuple(sorted(stop_rule))
+    if not _wind_free_prefix(hit.loop, loop, pre):
+        return rule, _feed(rule, pre)
+    got = hit.rules.get(key)
+    if got is None:
+        ref = settled_stop(hit.loop, stop_rule)
+        got = (_feed(ref, pre), ref.get_state())
+        hit.rules[key] = got
+    fired, state = got
+    rule.set_state(state)
+    return rule, fired
+
+
+def _feed(rule, sol):
+    """Feed ``rule`` every sample of ``sol`` in order; True if it fired at one (then stop feeding)."""
+    X, T, J = sol.x, sol.t, sol.j
+    for k in range(len(T)):
+        if rule(X[k], float(T[k]), int(J[k])):
+            return True
+    return False
 
 
 def _branched(scenario_name, overrides, stop_when):
@@ -134,7 +268,7 @@ def _branched(scenario_name, overrides, stop_when):
 
     from .. import closed_loop, metrics, scenario
     from ..api import RunResult, _stop_rule
-    from ..settle import judged_solution, settled_stop
+    from ..settle import judged_solution
     cfg = scenario.load(scenario_name, overrides)
     w, sim = cfg["wind"], cfg["sim"]
     onset = float(w["onset"])
@@ -144,11 +278,18 @@ def _branched(scenario_name, overrides, stop_when):
     t_b = onset - BRANCH_BEFORE
     if t_b <= 0.0:
         return None
-    loop_p, pre = _prefix(scenario_name, overrides, cfg, t_b)
+    hit = _prefix(scenario_name, overrides, cfg, t_b)
+    loop_p, pre = hit
     if str(pre.termination) != "T_END" or pre.t_final != t_b:
         return None
     loop = closed_loop.build(cfg)
-    if not _same_before(loop_p, loop, pre):
+    if hit.reference is None:
+        hit.reference = _values_at(loop_p.system, pre, _check_indices(pre))
+    if not _same_before(loop_p, loop, pre, hit.reference):
+        return None
+    # the observer's measurement noise is seeded by wind.seed and drawn at the sensor's jumps
+    # (which _same_before, comparing f and the guards, does not see): another seed, another prefix
+    if loop.obs and cfg["wind"]["seed"] != loop_p.config["wind"]["seed"]:
         return None
     # a prefix ending in or near the jump set (a timer of the controller expiring at the onset)
     # would make the continuation decide at a boundary the full run crosses inside a step: full run
@@ -156,15 +297,14 @@ def _branched(scenario_name, overrides, stop_when):
         return None
     kw = _solve_kw(loop)
     if stop_when is not None:
-        rule = settled_stop(loop, _stop_rule(stop_when))
+        rule, fired = _prefix_rule(hit, loop, _stop_rule(stop_when))
+        if fired:
+            return None
         if rule is not None:
-            for k in range(len(pre.t)):          # the rule keeps state: feed it the prefix
-                if rule(pre.x[k], float(pre.t[k]), int(pre.j[k])):
-                    return None
             kw["stop"] = rule
     rest = hybrid.solve(loop.system, pre, float(sim["t_end"]), 100_000 - pre.jump_count, check=False, **kw)
     sol = join(pre, rest)
-    S = loop.signals(sol)
+    S = join_signals(_prefix_signals(hit, loop), loop.signals(rest))
     m = metrics.compute(loop, sol, S)
     ok, crit, why = metrics.evaluate(loop, judged_solution(sol), m, S)
     return RunResult(cfg["name"], cfg, loop, sol, m, ok, crit, why, time.perf_counter() - t0, S)
