@@ -142,6 +142,7 @@ class HullContact(ContactModel):
                 off = (a + d / 2.0) if math.isfinite(a) else ((b - d / 2.0) if math.isfinite(b) else d / 2.0)
                 quay._hull_fenders.append(("lattice", (off, d, a, b)))
         quay._hull_stored = [0.0] * quay.n_walls
+        quay._hull_memo = [None] * quay.n_walls          # _contacts at the last pose of each wall
 
     # -- geometry --------------------------------------------------------------------------------
     def _points(self, quay, i, N, E, cp, sp):
@@ -163,7 +164,28 @@ class HullContact(ContactModel):
     def _contacts(self, quay, i, N, E, cp, sp):
         """Every contact point of wall ``i``: list of (kind, depth, x, y) with kind "fender" (depth =
         compression) or "quay" (depth = p - h, a vertex past the solid quay), and (c, s), the
-        hull's deepest in-segment vertex p (or None)."""
+        hull's deepest in-segment vertex p (or None).
+
+        Kept for the last pose of each wall (``quay._hull_memo``): a guard call evaluates the
+        contact load (:meth:`wall_flow`) and then the transitions (:meth:`measure`) at the same
+        pose, and the solver asks for the flow map and the guards at the same state. The result
+        is a function of ``(i, N, E, cp, sp)`` and of the quay's configuration alone, so it is
+        reused only for exactly those floats (and the same configuration, set by
+        :meth:`configure`, which clears the memo); callers do not modify it.
+        """
+        memo = getattr(quay, "_hull_memo", None)
+        if memo is None:
+            return self._contacts_at(quay, i, N, E, cp, sp)
+        key = (N, E, cp, sp, quay.fender_projection)
+        hit = memo[i]
+        if hit is not None and hit[0] == key:
+            return hit[1]
+        res = self._contacts_at(quay, i, N, E, cp, sp)
+        memo[i] = (key, res)
+        return res
+
+    def _contacts_at(self, quay, i, N, E, cp, sp):
+        """:meth:`_contacts`, computed."""
         pts, c, s = self._points(quay, i, N, E, cp, sp)
         a, b = quay.walls[i].extent
         out = []
@@ -175,14 +197,16 @@ class HullContact(ContactModel):
                     deepest = pj
                 if pj > h:
                     out.append(("quay", pj - h, x, y))
-        smin = min(q[0] for q in pts)
-        smax = max(q[0] for q in pts)
+        ss = [q[0] for q in pts]
+        smin = min(ss)
+        smax = max(ss)
         n = len(pts)
-        for sf in self._fender_positions(quay, i, smin, smax):
+        fenders = self._fender_positions(quay, i, smin, smax)
+        if fenders:
+            edges = [(pts[k], pts[(k + 1) % n]) for k in range(n)]
+        for sf in fenders:
             best = None
-            for k in range(n):
-                s1, p1, x1, y1 = pts[k]
-                s2, p2, x2, y2 = pts[(k + 1) % n]
+            for (s1, p1, x1, y1), (s2, p2, x2, y2) in edges:
                 if (s1 - sf) * (s2 - sf) > 0.0 or s1 == s2:
                     continue
                 f = (sf - s1) / (s2 - s1)
@@ -197,13 +221,13 @@ class HullContact(ContactModel):
         """Signed contact measure of wall ``i`` [m]: the largest fender compression or depth past
         the solid quay (>= 0: in contact); a negative value when clear."""
         c, s, p0, s0 = _wall_frame(quay, i, N, E, cp, sp)
-        pmax = max(p0 + x * c + y * s for x, y in quay._hull_pts)
+        pmax = max([p0 + x * c + y * s for x, y in quay._hull_pts])
         if pmax < -1e-3 * quay.L_ref:
             return pmax                     # far: a (negative) bound is enough for the guard
         contacts, c, s, deepest = self._contacts(quay, i, N, E, cp, sp)
         if not contacts:
             return -1e-3 * quay.L_ref
-        return max(d for _, d, _, _ in contacts)
+        return max([q[1] for q in contacts])
 
     # -- the strategy interface ------------------------------------------------------------------
     def free_guard(self, quay, eta, z):

@@ -1,0 +1,122 @@
+"""The hull model's per-wall memo of its contact points (docking/contact/hull.py ``_contacts``)
+gives exactly the computed points, and is not used for another pose or configuration."""
+
+import math
+
+import numpy as np
+import pytest
+
+from docking import closed_loop, scenario
+from docking.contact.hull import _wall_frame
+
+
+def _reference_contacts(model, quay, i, N, E, cp, sp):
+    """The contact points as hull.py computed them before the memo (its loop, written out)."""
+    pts, c, s = model._points(quay, i, N, E, cp, sp)
+    a, b = quay.walls[i].extent
+    out = []
+    deepest = None
+    h = quay.fender_projection
+    for sj, pj, x, y in pts:
+        if a <= sj <= b:
+            if deepest is None or pj > deepest:
+                deepest = pj
+            if pj > h:
+                out.append(("quay", pj - h, x, y))
+    smin = min(q[0] for q in pts)
+    smax = max(q[0] for q in pts)
+    n = len(pts)
+    for sf in model._fender_positions(quay, i, smin, smax):
+        best = None
+        for k in range(n):
+            s1, p1, x1, y1 = pts[k]
+            s2, p2, x2, y2 = pts[(k + 1) % n]
+            if (s1 - sf) * (s2 - sf) > 0.0 or s1 == s2:
+                continue
+            f = (sf - s1) / (s2 - s1)
+            pf = p1 + f * (p2 - p1)
+            if best is None or pf > best[0]:
+                best = (pf, x1 + f * (x2 - x1), y1 + f * (y2 - y1))
+        if best is not None:
+            out.append(("fender", best[0], best[1], best[2]))
+    return out, c, s, deepest
+
+
+@pytest.fixture(scope="module")
+def hull():
+    cfg = scenario.load("s1_unb1_noreset", {"quay.model": "hull"})
+    loop = closed_loop.build(cfg)
+    quay = loop.plant.quay
+    berth = loop.physical["mission"]["berth"]
+    return quay, quay.contact, (float(berth[0]), float(berth[1]), math.radians(berth[2]))
+
+
+def _poses(berth, n=300, seed=3):
+    rng = np.random.default_rng(seed)
+    N0, E0, psi0 = berth
+    for _ in range(n):
+        # around the berth: clear, touching fenders, past the solid quay
+        yield (N0 + float(rng.normal(0.0, 0.05)), E0 + float(rng.normal(0.0, 0.05)),
+               psi0 + float(rng.normal(0.0, 0.05)))
+
+
+def test_memo_is_the_computation(hull):
+    quay, model, berth = hull
+    assert isinstance(quay._hull_memo, list) and len(quay._hull_memo) == quay.n_walls
+    touching = 0
+    for N, E, psi in _poses(berth):
+        cp, sp = math.cos(psi), math.sin(psi)
+        for i in range(quay.n_walls):
+            ref = _reference_contacts(model, quay, i, N, E, cp, sp)
+            first = model._contacts(quay, i, N, E, cp, sp)         # computed, kept
+            again = model._contacts(quay, i, N, E, cp, sp)         # the kept one
+            assert again is first
+            assert first == ref and model._contacts_at(quay, i, N, E, cp, sp) == ref
+            touching += bool(ref[0])
+    assert touching > 20                                           # the poses do reach the quay
+
+
+def test_memo_not_used_for_another_pose_or_configuration(hull):
+    quay, model, berth = hull
+    N, E, psi = berth
+    cp, sp = math.cos(psi), math.sin(psi)
+    a = model._contacts(quay, 0, N, E, cp, sp)
+    # one ulp further north: recomputed, not the kept result
+    N1 = math.nextafter(N, math.inf)
+    b = model._contacts(quay, 0, N1, E, cp, sp)
+    assert b is not a and b == _reference_contacts(model, quay, 0, N1, E, cp, sp)
+    # another wall at the same pose has its own entry
+    if quay.n_walls > 1:
+        c = model._contacts(quay, 1, N1, E, cp, sp)
+        assert c == _reference_contacts(model, quay, 1, N1, E, cp, sp)
+        assert model._contacts(quay, 0, N1, E, cp, sp) is b
+    # another solid-quay line (a configuration change) is part of the key
+    h0 = quay.fender_projection
+    try:
+        quay.fender_projection = 0.25 * h0
+        d = model._contacts(quay, 0, N1, E, cp, sp)
+        assert d is not b and d == _reference_contacts(model, quay, 0, N1, E, cp, sp)
+    finally:
+        quay.fender_projection = h0
+    # configure starts afresh
+    model._contacts(quay, 0, N, E, cp, sp)
+    assert quay._hull_memo[0] is not None
+    cfg = scenario.load("s1_unb1_noreset", {"quay.model": "hull"})
+    fresh = closed_loop.build(cfg).plant.quay
+    assert fresh._hull_memo == [None] * fresh.n_walls
+
+
+def test_measure_with_memo(hull):
+    quay, model, berth = hull
+    for N, E, psi in _poses(berth, n=100, seed=5):
+        cp, sp = math.cos(psi), math.sin(psi)
+        for i in range(quay.n_walls):
+            quay._hull_memo[i] = None
+            m0 = model.measure(quay, i, N, E, cp, sp)
+            m1 = model.measure(quay, i, N, E, cp, sp)
+            ref = _reference_contacts(model, quay, i, N, E, cp, sp)[0]
+            c, s_, p0, s0 = _wall_frame(quay, i, N, E, cp, sp)
+            pmax = max(p0 + x * c + y * s_ for x, y in quay._hull_pts)
+            want = pmax if pmax < -1e-3 * quay.L_ref else (max(d for _, d, _, _ in ref) if ref
+                                                            else -1e-3 * quay.L_ref)
+            assert m0 == m1 == want
