@@ -180,11 +180,14 @@ class ClosedLoop:
         self._ctrl_rows = rows
         return rows
 
-    def _sample_signals(self, X):
+    def _sample_signals(self, X, contacts=None):
         """The per-sample signals (those :meth:`signals` reads from the models) at states ``X`` (n, dim).
 
         Each row depends only on its own state: ``tau_c, tau_pid, tau_wind, tau_quay`` (n, 3),
-        ``penetration`` (n, walls) and ``in_contact`` (n, walls, bool).
+        ``penetration`` (n, walls) and ``in_contact`` (n, walls, bool). ``contacts``: optional
+        ``{plant state bytes: plant.contact(state)}`` already computed (the settled-stop rule's,
+        :func:`docking.settle.settled_stop` ``keep_contacts``); a sample whose plant state has
+        exactly those bytes takes them instead of calling ``plant.contact`` again.
         """
         ps, cs = self.plant_slice, self.ctrl_slice
         n = X.shape[0]
@@ -195,7 +198,8 @@ class ClosedLoop:
         command = self.controller.command if thesis else None
         out_fn = self.plant_subsystem.output if rows is not None else None
         tc, td, wd, ct, pe, ic = [], [], [], [], [], []
-        for xl in X.tolist():
+        XP = X[:, ps] if contacts else None
+        for k, xl in enumerate(X.tolist()):
             xp = xl[ps]
             if thesis:
                 if rows is not None:
@@ -212,7 +216,9 @@ class ClosedLoop:
                 td.append(c)
             wd.append(plant.wind_body(xp))
             ct.append(plant.contact_force(xp))
-            outs = plant.contact(xp)
+            outs = contacts.get(XP[k].tobytes()) if contacts else None
+            if outs is None:
+                outs = plant.contact(xp)
             pe.append([o.penetration for o in outs])
             ic.append([bool(o.in_contact) for o in outs])
 
@@ -220,7 +226,7 @@ class ClosedLoop:
             return np.array(v, dtype=dtype).reshape(n, m)
         return (arr(tc, 3), arr(td, 3), arr(wd, 3), arr(ct, 3), arr(pe, nw), arr(ic, nw, bool))
 
-    def signals(self, sol):
+    def signals(self, sol, *, contacts=None):
         """Arrays over the samples of a solution (or any trajectory with ``t``, ``j``, ``x``).
 
         Keys: ``t, j`` (s, jumps); ``N, E, psi, u, v, r`` (m, m, rad, m/s, m/s, rad/s); ``tau``
@@ -229,9 +235,13 @@ class ClosedLoop:
         (commanded force); ``tau_pid`` (the thesis's DP output; the commanded force for other
         controllers); ``tau_wind``, ``tau_quay`` (body-frame loads); ``penetration`` (m, per
         wall, > 0 past it) and ``in_contact`` (per wall).
+
+        ``contacts``: the plant's contact outputs already computed at some samples, keyed by the
+        bytes of the plant state (``stop.contacts`` of :func:`docking.settle.settled_stop` with
+        ``keep_contacts=True``); the same values, computed once.
         """
         X = np.asarray(sol.x)
-        tau_c, tau_dp, wind, contact, pen, in_contact = self._sample_signals(X)
+        tau_c, tau_dp, wind, contact, pen, in_contact = self._sample_signals(X, contacts)
         ps, n = self.plant_slice, X.shape[0]
         P = X[:, ps]
         ref = self.controller_spec.reference if self.controller_spec is not None else None

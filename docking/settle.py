@@ -45,7 +45,7 @@ CRITERIA = ("termination", "berthed", "max_impact_speed", "max_bounce", "departe
             "no_recontact", "max_final_error")
 
 
-def settled_stop(loop, judged=None):
+def settled_stop(loop, judged=None, *, keep_contacts=False):
     """A ``stop(x, t, j)`` callable for :func:`hybrid.solve` that is true once the verdict is settled.
 
     Parameters
@@ -55,6 +55,11 @@ def settled_stop(loop, judged=None):
     judged : iterable of str, optional
         The criteria that count (an envelope operation's ``judged``); default all of
         :data:`CRITERIA`, i.e. the verdict of ``docking run``.
+    keep_contacts : bool
+        Keep the plant's contact outputs the rule computes, in ``stop.contacts``
+        (``{plant state bytes: Plant.contact(state)}``), for
+        :meth:`docking.closed_loop.ClosedLoop.signals` to reuse at the same samples (one entry
+        per sample after departure: for a branched run's continuation, not for long runs).
 
     Returns
     -------
@@ -85,6 +90,7 @@ def settled_stop(loop, judged=None):
     mode_col = loop.index(f"{loop.ctrl_name}.{spec.mode_state}")
     nw = len(loop.walls)
 
+    seen = {} if keep_contacts else None
     st = {"berthed": False, "touched": False, "t_dep": None, "clear": None, "away": [False] * nw,
           "recontact": False}
 
@@ -115,7 +121,10 @@ def settled_stop(loop, judged=None):
         t_dep = st["t_dep"]
         if st["touched"] and t_dep is None:
             return False            # at the quay: nothing is decided before departure
-        contacts = plant.contact(x[ps].tolist())
+        xp = x[ps]
+        contacts = plant.contact(xp.tolist())
+        if seen is not None:
+            seen[xp.tobytes()] = contacts
         if any(o.in_contact for o in contacts):
             st["touched"] = True
         if t_dep is not None:
@@ -156,6 +165,7 @@ def settled_stop(loop, judged=None):
         st.update({k: (list(v) if isinstance(v, list) else v) for k, v in state.items()})
 
     stop.get_state, stop.set_state = get_state, set_state
+    stop.contacts = seen
     return stop
 
 

@@ -236,7 +236,7 @@ def _prefix_rule(hit, loop, stop_rule):
     fed once and each run's rule starts from a copy of that state; otherwise it is fed here.
     """
     from ..settle import settled_stop
-    rule = settled_stop(loop, stop_rule)
+    rule = settled_stop(loop, stop_rule, keep_contacts=True)      # signals reuse its contact outputs
     if rule is None:
         return None, False
     pre = hit.sol
@@ -296,6 +296,7 @@ def _branched(scenario_name, overrides, stop_when):
     if float(loop.system.jump_set.guard()(pre.x_final, pre.t_final, pre.j_final)) <= BOUNDARY_MARGIN:
         return None
     kw = _solve_kw(loop)
+    rule = None
     if stop_when is not None:
         rule, fired = _prefix_rule(hit, loop, _stop_rule(stop_when))
         if fired:
@@ -304,7 +305,7 @@ def _branched(scenario_name, overrides, stop_when):
             kw["stop"] = rule
     rest = hybrid.solve(loop.system, pre, float(sim["t_end"]), 100_000 - pre.jump_count, check=False, **kw)
     sol = join(pre, rest)
-    S = join_signals(_prefix_signals(hit, loop), loop.signals(rest))
+    S = join_signals(_prefix_signals(hit, loop), loop.signals(rest, contacts=getattr(rule, "contacts", None)))
     m = metrics.compute(loop, sol, S)
     ok, crit, why = metrics.evaluate(loop, judged_solution(sol), m, S)
     return RunResult(cfg["name"], cfg, loop, sol, m, ok, crit, why, time.perf_counter() - t0, S)

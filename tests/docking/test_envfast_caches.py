@@ -221,3 +221,34 @@ def test_state_at_is_the_segment(branched):
     assert metrics._state_at(bare) is bare
     odd = FlowSegment(seg.j, seg.t, seg.x, lambda t: seg(t))
     assert metrics._state_at(odd) is odd
+
+
+def test_signals_reuse_the_rules_contacts(branched):
+    _, _, hit = branched
+    judged = tuple(OPERATIONS["unberthing"].judged)
+    loop = closed_loop.build(scenario.load(BASE, _ov(3.0, 0.0)))
+    rule, fired = fast._prefix_rule(hit, loop, judged)
+    assert not fired and isinstance(rule.contacts, dict)
+    assert settled_stop(loop, judged).contacts is None              # kept only when asked
+    rest = hybrid.solve(loop.system, hit.sol, 260.0, 1000, check=False, stop=rule, **fast._solve_kw(loop))
+    P = np.asarray(rest.x)[:, loop.plant_slice]
+    hits = sum(P[k].tobytes() in rule.contacts for k in range(P.shape[0]))
+    assert hits > 10                                                 # after departure the rule saw them
+    plain = loop.signals(rest)
+    _same_signals(loop.signals(rest, contacts=rule.contacts), plain)
+    # the memo is taken for exactly the plant state's bytes ...
+    k = next(k for k in range(P.shape[0]) if P[k].tobytes() in rule.contacts)
+    other = next(i for i in range(P.shape[0]) if not np.array_equal(plain["penetration"][i], plain["penetration"][k]))
+    wrong = {P[k].tobytes(): loop.plant.contact(P[other].tolist())}
+    S = loop.signals(rest, contacts=wrong)
+    assert np.array_equal(S["penetration"][k], plain["penetration"][other])
+    # ... and for nothing else: one ulp off, or -0.0 for 0.0, is another state
+    off = P[k].copy()
+    off[0] = np.nextafter(off[0], np.inf)
+    zero = P[k].copy()
+    iz = int(np.flatnonzero(zero == 0.0)[0]) if np.any(zero == 0.0) else None
+    bogus = {off.tobytes(): wrong[P[k].tobytes()]}
+    if iz is not None:
+        zero[iz] = -0.0 if not np.signbit(zero[iz]) else 0.0
+        bogus[zero.tobytes()] = wrong[P[k].tobytes()]
+    _same_signals(loop.signals(rest, contacts=bogus), plain)
