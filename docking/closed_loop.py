@@ -151,13 +151,14 @@ class ClosedLoop:
         return np.rint(X[:, col]).astype(int)
 
     def _ctrl_input_rows(self):
-        """Plant-output indices that form the controller's input, or None.
+        """Plant-output indices that form the controller's input (``0 .. m-1``), or None.
 
-        Read from the composite's own wiring (``system.connections``): when every controller input
-        is driven by one named output of the plant, and the plant's output is a function of its
-        state alone (no feedthrough; a block written on lists), the controller's input at a state is those entries of
-        ``plant.output``, the very values :meth:`hybrid.composite.CompositeSystem.inputs` routes
-        (same floats, fewer calls). Otherwise (an observer, a custom wiring) None: use ``inputs``.
+        Read from the composite's own wiring (``system.connections``): when the controller's
+        inputs are driven, in order, by the plant's first ``m`` named outputs, and the plant's
+        output is a function of its state alone (no feedthrough; a block written on lists), the
+        controller's input at a state is ``plant.output(state)[:m]``, the values
+        :meth:`hybrid.composite.CompositeSystem.inputs` routes (as floats; same values, fewer
+        calls). Otherwise (an observer, any other wiring) None: :meth:`controller_input` is used.
         """
         if hasattr(self, "_ctrl_rows"):
             return self._ctrl_rows
@@ -175,8 +176,8 @@ class ClosedLoop:
                     rows = None
                     break
                 rows.append(onames.index(name))
-            if rows is not None and len(rows) != csub.input_dim:
-                rows = None
+            if rows is not None and rows != list(range(csub.input_dim)):
+                rows = None             # not the plant output's leading entries in order: inputs()
         self._ctrl_rows = rows
         return rows
 
@@ -197,14 +198,14 @@ class ClosedLoop:
         rows = self._ctrl_input_rows() if thesis else None
         command = self.controller.command if thesis else None
         out_fn = self.plant_subsystem.output if rows is not None else None
+        head = len(rows) if rows is not None else None
         tc, td, wd, ct, pe, ic = [], [], [], [], [], []
         XP = X[:, ps] if contacts else None
         for k, xl in enumerate(X.tolist()):
             xp = xl[ps]
             if thesis:
-                if rows is not None:
-                    y = out_fn(xp)
-                    u = [y[i] for i in rows]
+                if head is not None:
+                    u = list(map(float, out_fn(xp)[:head]))     # inputs() gives floats too
                 else:
                     u = np.asarray(self.controller_input(np.asarray(xl, dtype=float)), dtype=float).tolist()
                 c, d = command(xl[cs], u)
