@@ -287,8 +287,8 @@ def _branched(scenario_name, overrides, stop_when):
         hit.reference = _values_at(loop_p.system, pre, _check_indices(pre))
     if not _same_before(loop_p, loop, pre, hit.reference):
         return None
-    # the observer's measurement noise is seeded by wind.seed and drawn at the sensor's jumps
-    # (which _same_before, comparing f and the guards, does not see): another seed, another prefix
+    # the observer's measurement noise is seeded by wind.seed and drawn at the sensor's jumps:
+    # another seed, another prefix (_same_before sees it only through f at its sampled points)
     if loop.obs and cfg["wind"]["seed"] != loop_p.config["wind"]["seed"]:
         return None
     # a prefix ending in or near the jump set (a timer of the controller expiring at the onset)

@@ -252,3 +252,11 @@ def test_signals_reuse_the_rules_contacts(branched):
         zero[iz] = -0.0 if not np.signbit(zero[iz]) else 0.0
         bogus[zero.tobytes()] = wrong[P[k].tobytes()]
     _same_signals(loop.signals(rest, contacts=bogus), plain)
+
+
+def test_observer_runs_with_another_seed_are_not_branched():
+    ov = {"control.observer": True, "sim.t_end": 185.0}
+    fast._CACHE.clear()
+    assert fast._branched(BASE, {**ov, "wind.seed": 1}, None) is not None     # makes the prefix
+    assert fast._branched(BASE, {**ov, "wind.seed": 2}, None) is None         # its noise differs
+    assert fast._branched(BASE, {**ov, "wind.seed": 1, "wind.speed": 4.0}, None) is not None
