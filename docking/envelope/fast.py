@@ -180,7 +180,8 @@ def _wind_free_prefix(loop_p, loop, sol):
     """True when the prefix's per-sample products (signals, the settle rule's state) made with
     ``loop_p`` are those ``loop`` would make: provably, not by sampling.
 
-    Within a family (:func:`_family`) the two scenarios differ only in :data:`WIND_KEYS`. With
+    The two resolved scenarios must differ in nothing but :data:`WIND_KEYS` (checked here; a
+    family of :func:`_family` is such a set). With
     docking's own plant (:class:`docking.plant.Plant`, its :class:`docking.wind.Wind`) and the
     thesis controller (which reads the wind only through the plant's ``Xw, Yw, Nw`` outputs), the
     wind keys act only through ``Wind.speed_direction(t)``, which is 0 for ``t < onset`` whatever
@@ -199,6 +200,8 @@ def _wind_free_prefix(loop_p, loop, sol):
                 or not isinstance(lp.controller, DockingController) \
                 or spec is None or spec.make_plant is not None:
             return False
+    if _without_wind_keys(loop_p.config) != _without_wind_keys(loop.config):
+        return False
     onset = float(loop.plant.wind.onset)
     if float(loop_p.plant.wind.onset) != onset:
         return False
@@ -206,6 +209,12 @@ def _wind_free_prefix(loop_p, loop, sol):
         return False
     T = np.asarray(sol.x)[:, loop.index("plant.t")]
     return bool(T.size) and bool(np.all(T < onset))
+
+
+def _without_wind_keys(cfg):
+    out = dict(cfg)
+    out["wind"] = {k: v for k, v in cfg["wind"].items() if f"wind.{k}" not in WIND_KEYS}
+    return out
 
 
 def _prefix_signals(hit, loop):

@@ -128,6 +128,9 @@ def test_prefix_products_not_reused_where_they_could_differ(branched):
     _, _, hit = branched
     loop = closed_loop.build(scenario.load(BASE, _ov(3.0, 0.0)))
     assert fast._wind_free_prefix(hit.loop, loop, hit.sol)
+    # another scenario apart from the wind (same onset)
+    gains = closed_loop.build(scenario.load(BASE, _ov(3.0, 0.0, **{"control.dp_omega": 0.25})))
+    assert not fast._wind_free_prefix(hit.loop, gains, hit.sol)
     # another onset
     other = closed_loop.build(scenario.load(BASE, _ov(3.0, 0.0, **{"wind.onset": 100.0})))
     assert not fast._wind_free_prefix(hit.loop, other, hit.sol)
