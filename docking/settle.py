@@ -45,7 +45,7 @@ CRITERIA = ("termination", "berthed", "max_impact_speed", "max_bounce", "departe
             "no_recontact", "max_final_error")
 
 
-def settled_stop(loop, judged=None):
+def settled_stop(loop, judged=None, *, keep_contacts=False):
     """A ``stop(x, t, j)`` callable for :func:`hybrid.solve` that is true once the verdict is settled.
 
     Parameters
@@ -55,11 +55,18 @@ def settled_stop(loop, judged=None):
     judged : iterable of str, optional
         The criteria that count (an envelope operation's ``judged``); default all of
         :data:`CRITERIA`, i.e. the verdict of ``docking run``.
+    keep_contacts : bool
+        Keep the plant's contact outputs the rule computes, in ``stop.contacts``
+        (``{plant state bytes: Plant.contact(state)}``), for
+        :meth:`docking.closed_loop.ClosedLoop.signals` to reuse at the same samples (one entry
+        per sample after departure: for a branched run's continuation, not for long runs).
 
     Returns
     -------
     callable or None
-        None where the rule cannot decide anything early (the controller declares no
+        ``stop(x, t, j)``, with ``stop.get_state()`` (a copy of what it has seen) and
+        ``stop.set_state(state)`` (continue from such a copy: a rule fed a prefix once serves
+        every run that continues that prefix). None where the rule cannot decide anything early (the controller declares no
         ``departed`` phase): run to ``t_end``.
     """
     judged = set(CRITERIA if judged is None else judged)
@@ -83,6 +90,7 @@ def settled_stop(loop, judged=None):
     mode_col = loop.index(f"{loop.ctrl_name}.{spec.mode_state}")
     nw = len(loop.walls)
 
+    seen = {} if keep_contacts else None
     st = {"berthed": False, "touched": False, "t_dep": None, "clear": None, "away": [False] * nw,
           "recontact": False}
 
@@ -113,7 +121,10 @@ def settled_stop(loop, judged=None):
         t_dep = st["t_dep"]
         if st["touched"] and t_dep is None:
             return False            # at the quay: nothing is decided before departure
-        contacts = plant.contact(x[ps].tolist())
+        xp = x[ps]
+        contacts = plant.contact(xp.tolist())
+        if seen is not None:
+            seen[xp.tobytes()] = contacts
         if any(o.in_contact for o in contacts):
             st["touched"] = True
         if t_dep is not None:
@@ -142,6 +153,19 @@ def settled_stop(loop, judged=None):
                 return False
         return True
 
+    def get_state():
+        """A copy of what the rule has seen so far (a dict; feed it to ``set_state``)."""
+        return {k: (list(v) if isinstance(v, list) else v) for k, v in st.items()}
+
+    def set_state(state):
+        """Continue from ``get_state()`` of a rule fed the same samples (a copy is taken)."""
+        if set(state) != set(st) or len(state["away"]) != nw:
+            raise ValueError(f"state must be a settled_stop state with keys {sorted(st)} "
+                             f"and {nw} wall flag(s), got keys {sorted(state)}")
+        st.update({k: (list(v) if isinstance(v, list) else v) for k, v in state.items()})
+
+    stop.get_state, stop.set_state = get_state, set_state
+    stop.contacts = seen
     return stop
 
 
