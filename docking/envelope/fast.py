@@ -12,6 +12,18 @@
   run then continues from the prefix's last ``(x, t, j)`` with its own closed loop
   (``hybrid.solve(system, prefix, t_end)``) and the two arcs are joined into one solution.
 
+A second level, the *departure prefix*: runs of one wind point that differ only in
+``unberthing.*`` keys (the methods of an envelope, which act from departure on) share the quay
+phase under that wind, ``[onset - BRANCH_BEFORE, departure - BRANCH_BEFORE]``, where most of a
+run's contact events are. The first such run in a worker simulates it once (:data:`DEPARTURE_CACHE_SIZE`
+wind points per process) and each continues from its end. The departure is predicted from the
+thesis supervisor's state at the end of the prefix (``quay_time`` after the berthing switch, or
+``departure_time``); only the thesis controller on docking's plant takes this level, and the
+same checks as for the first level decide it (the run's closed loop must give the same flow
+map and guards at the departure prefix's points, which are all under the wind; its end must
+still be in the berthed mode and away from the jump set). The envelope orders each round's runs
+by wind, so a worker meets the methods of one wind point one after another.
+
 The branch is checked, never assumed: the run's closed loop must have the prefix's state
 names and initial state, and its flow map, flow and jump guards must give the same values
 as the prefix's closed loop at (a sample of) the prefix's points; otherwise the run is a full
@@ -45,9 +57,17 @@ BRANCH_BEFORE = 0.5
 #: A prefix whose last state has a jump-set guard at most this (guard units) is not branched from.
 BOUNDARY_MARGIN = 1e-6
 
+#: Departure prefixes (one per wind point and family) a worker process keeps.
+DEPARTURE_CACHE_SIZE = 32
+#: Scenario keys (by prefix) that act only from departure on: runs differing only in these share
+#: the departure prefix.
+DEPARTURE_KEYS = ("unberthing.",)
+
 _CACHE = OrderedDict()
-#: Counters of this process: runs branched, full, prefixes simulated, branched runs redone in full (for benchmarks).
-STATS = {"branched": 0, "full": 0, "prefixes": 0, "refull": 0}
+_DEP_CACHE = OrderedDict()
+#: Counters of this process: runs branched, full, prefixes simulated, branched runs redone in full,
+#: departure prefixes simulated, runs continued from one (for benchmarks).
+STATS = {"branched": 0, "full": 0, "prefixes": 0, "refull": 0, "departures": 0, "from_departure": 0}
 
 
 def run_json(scenario_name, overrides=None, *, judged=None, settle=True, share_prefix=True):
@@ -271,6 +291,65 @@ def _feed(rule, sol):
     return False
 
 
+def _departure_family(scenario_name, overrides):
+    """The key of the runs that share a departure prefix: every override but the departure keys."""
+    rest = {k: v for k, v in overrides.items() if not k.startswith(DEPARTURE_KEYS)}
+    return json.dumps([str(scenario_name), sorted((k, repr(v)) for k, v in rest.items())])
+
+
+def _departure_time(loop, pre):
+    """The thesis supervisor's departure time (s) as its state at the end of ``pre`` fixes it: it is
+    in the berthed mode there and departs ``quay_time`` after entering it (or at ``departure_time``).
+    None for any other controller or mode."""
+    from ..plant import Plant
+    from ..supervisor import DockingController
+    ctrl, spec = loop.controller, loop.controller_spec
+    if not isinstance(ctrl, DockingController) or type(loop.plant) is not Plant or spec is None \
+            or spec.make_plant is not None or "berthed" not in loop.phases:
+        return None
+    x = pre.x_final
+    if int(round(float(x[loop.index(f"{loop.ctrl_name}.{spec.mode_state}")]))) != loop.phases["berthed"]:
+        return None
+    if ctrl.departure_time is not None:
+        return float(ctrl.departure_time)
+    return float(pre.t_final) + ctrl.quay_time - float(x[loop.index(f"{loop.ctrl_name}.t_mode")])
+
+
+def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
+    """The run's departure prefix (a solution continuing ``hit.sol`` to ``departure - BRANCH_BEFORE``), or None."""
+    import hybrid
+    pre = hit.sol
+    t_dep = _departure_time(loop, pre)
+    if t_dep is None:
+        return None
+    t_b = t_dep - BRANCH_BEFORE
+    if not (pre.t_final + BRANCH_BEFORE < t_b < t_end):
+        return None
+    key = (_departure_family(scenario_name, overrides), float(t_b))
+    got = _DEP_CACHE.get(key)
+    if got is None:
+        mid = hybrid.solve(loop.system, pre, t_b, 100_000 - int(pre.j_final), check=False, **_solve_kw(loop))
+        got = (loop, mid, _values_at(loop.system, mid, _check_indices(mid)))
+        _DEP_CACHE[key] = got
+        STATS["departures"] += 1
+        while len(_DEP_CACHE) > DEPARTURE_CACHE_SIZE:
+            _DEP_CACHE.popitem(last=False)
+    else:
+        _DEP_CACHE.move_to_end(key)
+    loop_m, mid, ref = got
+    if str(mid.termination) != "T_END" or mid.t_final != t_b:
+        return None
+    # still berthed at its end (no abort or early departure under this wind), and not at a boundary
+    t_dep_end = _departure_time(loop, mid)
+    if t_dep_end is None or abs(t_dep_end - t_dep) > 1e-6:
+        return None
+    if float(loop.system.jump_set.guard()(mid.x_final, mid.t_final, mid.j_final)) <= BOUNDARY_MARGIN:
+        return None
+    if loop_m is not loop and not _same_before(loop_m, loop, mid, ref):
+        return None
+    return mid
+
+
 def _branched(scenario_name, overrides, stop_when):
     """The run continued from its family's prefix, or None (then a full run is made)."""
     import hybrid
@@ -312,7 +391,20 @@ def _branched(scenario_name, overrides, stop_when):
             return None
         if rule is not None:
             kw["stop"] = rule
-    rest = hybrid.solve(loop.system, pre, float(sim["t_end"]), 100_000 - pre.jump_count, check=False, **kw)
+    t_end = float(sim["t_end"])
+    start = pre
+    mid = _departure_prefix(scenario_name, overrides, hit, loop, t_end)
+    if mid is not None:
+        state = rule.get_state() if rule is not None else None
+        if rule is not None and _feed(rule, mid):
+            rule.set_state(state)        # decided under the wind at the quay: continue from the prefix
+            mid = None
+        else:
+            start = mid
+            STATS["from_departure"] += 1
+    rest = hybrid.solve(loop.system, start, t_end, 100_000 - int(start.j_final), check=False, **kw)
+    if mid is not None:
+        rest = join(mid, rest)
     sol = join(pre, rest)
     S = join_signals(_prefix_signals(hit, loop), loop.signals(rest, contacts=getattr(rule, "contacts", None)))
     m = metrics.compute(loop, sol, S)

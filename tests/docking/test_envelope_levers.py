@@ -115,3 +115,48 @@ def test_stop_when_checked():
     loop = docking.run(BASE, {"sim.t_end": 1.0}).loop
     with pytest.raises(ValueError, match="judged"):
         settled_stop(loop, ["speed"])
+
+
+def _method_runs(wind, labels=("UNB1:0.5", "UNB1:adaptive", "UNB2:SW1", "UNB2:SW1:ff")):
+    defaults, forced = operation_overrides("unberthing", BASE)
+    return [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods(",".join(labels))]
+
+
+@pytest.mark.parametrize("wind", [{"wind.speed": 3.0, "wind.direction_from": 120.0},
+                                  {"wind.speed": 5.0, "wind.direction_from": 270.0},
+                                  {"wind.speed": 2.0, "wind.direction_from": 30.0, "wind.spectrum": "norsok",
+                                   "wind.seed": 3}])
+def test_methods_of_one_wind_point_share_the_departure_prefix(wind):
+    judged = OPERATIONS["unberthing"].judged
+    fast._DEP_CACHE.clear()
+    before = dict(fast.STATS)
+    runs = _method_runs(wind)
+    for ov in runs:
+        full = docking.run(BASE, ov)
+        lev = fast.run(BASE, ov, judged=judged)
+        assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion), ov
+        assert lev.metrics["unberthing_start"] == pytest.approx(full.metrics["unberthing_start"], abs=1e-6)
+        for key in ("clear_time", "handover_time"):
+            a, b = full.metrics[key], lev.metrics[key]
+            assert (a is None) == (b is None) or str(lev.solution.termination) == "STOPPED", (ov, key)
+            if a is not None and b is not None:
+                assert abs(a - b) <= SWITCH_TOL, (ov, key, a, b)
+    # the quay phase under this wind was simulated once; every method continued from it
+    assert fast.STATS["departures"] - before["departures"] == 1
+    assert fast.STATS["from_departure"] - before["from_departure"] == len(runs)
+
+
+def test_departure_prefix_refused_where_the_quay_phase_differs():
+    from docking import closed_loop, scenario
+    runs = _method_runs({"wind.speed": 3.0, "wind.direction_from": 120.0}, ("UNB1:0.5", "UNB2:SW1"))
+    cfg = scenario.load(BASE, runs[0])
+    hit = fast._prefix(BASE, runs[0], cfg, float(cfg["wind"]["onset"]) - fast.BRANCH_BEFORE)
+    fast._DEP_CACHE.clear()
+    loop = closed_loop.build(cfg)
+    mid = fast._departure_prefix(BASE, runs[0], hit, loop, 400.0)
+    assert mid is not None and mid.t_final == pytest.approx(docking.run(BASE, runs[0]).metrics["unberthing_start"]
+                                                           - fast.BRANCH_BEFORE, abs=1e-6)
+    other = closed_loop.build(scenario.load(BASE, runs[1]))
+    assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is mid        # the same quay phase
+    other.controller.hold = False       # holds differently at the quay: must not continue from it
+    assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is None
