@@ -96,7 +96,7 @@ def main(argv=None):
 #: The README's unberthing rose (docs/envelopes.md): 5 methods x 36 directions, tol 0.1 m/s.
 FIGURE = dict(base=BASE, directions_deg=[float(d) for d in range(0, 360, 10)],
               methods="UNB1:0.5,UNB1:0.1,UNB1:adaptive,UNB2:SW1,UNB2:SW1:ff", speeds=(0.0, 6.0), tol=0.1,
-              check_below=0)
+              check_below=1)                    # the CLI's default, as the figure was made
 
 
 def figure(a):

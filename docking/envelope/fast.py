@@ -1,4 +1,4 @@
-"""The envelope's run function with its two speed levers: settled stop and a shared prefix.
+"""The envelope's run function with its speed levers: settled stop and shared prefixes.
 
 :func:`run_json` is :func:`docking.api.run_json` with
 
@@ -8,32 +8,41 @@
   ``wind.seed``, ``wind.spectrum``) share everything before ``wind.onset``: the wind is zero
   there (:class:`docking.wind.Wind` returns speed 0 for ``t < onset`` whatever its speed,
   direction or gusts). The first run of such a family in a worker process simulates the prefix
-  ``[0, onset - BRANCH_BEFORE]`` once and keeps it (:data:`PREFIX_CACHE_SIZE` families per process); every
-  run then continues from the prefix's last ``(x, t, j)`` with its own closed loop
-  (``hybrid.solve(system, prefix, t_end)``) and the two arcs are joined into one solution.
+  once and keeps it (:data:`PREFIX_CACHE_SIZE` families per process); every run then continues
+  from the prefix's last ``(x, t, j)`` with its own closed loop (``hybrid.solve(system, prefix,
+  t_end)``) and the two arcs are joined into one solution.
+
+Where a prefix ends: at the first accepted solver step end (or jump) at or after
+``onset - BRANCH_BEFORE - sim.max_step`` (a ``stop`` rule, :func:`_at_or_after`). That is a
+step end of the full run too, and every trial step up to it stays before ``onset -
+BRANCH_BEFORE`` (no step is longer than ``sim.max_step``), so nothing in the prefix saw the
+wind. The continuation carries the step size the solver would take next, so a branched run
+takes the full run's steps: its solution is the full run's, bit for bit
+(``tests/docking/test_envelope_levers.py`` checks the arrays, verdicts and switch times). A
+prefix solved *to* a fixed time would clip its last step there and move every later step by
+the solver's tolerance, which flips the verdict of a run on a knife edge (two events 7 us
+apart decide between an abort and a hand-over at one point of the README's envelope).
 
 A second level, the *departure prefix*: runs of one wind point that differ only in
 ``unberthing.*`` keys (the methods of an envelope, which act from departure on) share the quay
-phase under that wind, ``[onset - BRANCH_BEFORE, departure - BRANCH_BEFORE]``, where most of a
-run's contact events are. The first such run in a worker simulates it once (:data:`DEPARTURE_CACHE_SIZE`
-wind points per process) and each continues from its end. The departure is predicted from the
-thesis supervisor's state at the end of the prefix (``quay_time`` after the berthing switch, or
-``departure_time``); only the thesis controller on docking's plant takes this level, and the
-same checks as for the first level decide it (the run's closed loop must give the same flow
-map and guards at the departure prefix's points, which are all under the wind; its end must
-still be in the berthed mode and away from the jump set). The envelope orders each round's runs
-by wind, so a worker meets the methods of one wind point one after another.
+phase under that wind, up to the same kind of step end ``BRANCH_BEFORE + sim.max_step`` before
+the departure, where most of a run's contact events are. The first such run in a worker
+simulates it once (:data:`DEPARTURE_CACHE_SIZE` wind points per process) and each continues from
+its end. The departure is predicted from the thesis supervisor's state at the end of the prefix
+(``quay_time`` after the berthing switch, or ``departure_time``); only the thesis controller on
+docking's plant takes this level, and the same checks as for the first level decide it (the
+run's closed loop must give the same flow map and guards at the departure prefix's points,
+which are all under the wind; its end must still be in the berthed mode with the same predicted
+departure, and away from the jump set; a settle rule that decides inside it sends the run back
+to the first level). The envelope orders each round's runs by wind, so a worker meets the
+methods of one wind point one after another.
 
 The branch is checked, never assumed: the run's closed loop must have the prefix's state
 names and initial state, and its flow map, flow and jump guards must give the same values
 as the prefix's closed loop at (a sample of) the prefix's points; otherwise the run is a full
-run; so is a branched run that ends with a numerical failure (``termination.is_failure``: the
-restart moved a fragile contact sequence, and a restart must not decide a verdict), and a run
-whose prefix ends in or within :data:`BOUNDARY_MARGIN` of the jump set (a
-controller timer expiring at the onset). The joined solution differs from a full run only in the solver's steps around the
-branch (the prefix ends exactly at ``onset - BRANCH_BEFORE``, where the full run steps on; both
-then meet the onset inside a flow), i.e. within the solver's tolerance; ``tests/docking/test_envelope_levers.py`` checks
-verdicts and switch times against full runs.
+run; so is a branched run that ends with a numerical failure (``termination.is_failure``),
+and a run whose prefix ends in or within :data:`BOUNDARY_MARGIN` of the jump set (a
+controller timer expiring at the branch).
 """
 
 from __future__ import annotations
@@ -51,8 +60,9 @@ WIND_KEYS = ("wind.speed", "wind.direction_from", "wind.seed", "wind.spectrum")
 #: Prefix points (evenly spread) at which the two closed loops' maps are compared.
 CHECK_POINTS = 24
 
-#: s: the branch is this long before ``wind.onset``, so that the continued run meets the onset
-#: (where the plant has a time event and the flow map a step) inside its own flow, as the full run does.
+#: s: a prefix ends at least this long before ``wind.onset`` (or the departure), so that the
+#: continued run meets it (a step of the flow map in t, or a jump) inside its own flow, as the
+#: full run does.
 BRANCH_BEFORE = 0.5
 #: A prefix whose last state has a jump-set guard at most this (guard units) is not branched from.
 BOUNDARY_MARGIN = 1e-6
@@ -138,6 +148,24 @@ class _Prefix(tuple):
         return self[1]
 
 
+def _at_or_after(t_b):
+    """A ``stop`` rule: true from time ``t_b`` on."""
+    t_b = float(t_b)
+    return lambda x, t, j: t >= t_b
+
+
+def _branch_time(t_event, loop):
+    """Where a prefix that must end ``BRANCH_BEFORE`` before ``t_event`` starts looking for its end:
+    its last step (at most ``sim.max_step`` long) then ends, and every trial step before it stays,
+    before ``t_event - BRANCH_BEFORE``."""
+    return float(t_event) - BRANCH_BEFORE - float(loop.physical["sim"]["max_step"])
+
+
+def _ended_between(sol, t_lo, t_hi):
+    """``sol`` was stopped by :func:`_at_or_after` (``t_lo``) no later than ``t_hi``."""
+    return str(sol.termination) == "STOPPED" and t_lo <= sol.t_final <= t_hi
+
+
 def _prefix(scenario_name, overrides, cfg, t_b):
     import hybrid
 
@@ -148,7 +176,11 @@ def _prefix(scenario_name, overrides, cfg, t_b):
         _CACHE.move_to_end(key)
         return hit
     loop = closed_loop.build(cfg)
-    sol = hybrid.solve(loop.system, loop.x0, (0.0, float(t_b)), 100_000, **_solve_kw(loop))
+    # the first accepted step end (or jump) at or after t_b: a natural end of the full run's step,
+    # so that the continuation (which carries the solver's next step size) repeats the full run bit
+    # for bit (a prefix solved *to* t_b would clip its last step there)
+    sol = hybrid.solve(loop.system, loop.x0, (0.0, float(cfg["sim"]["t_end"])), 100_000, stop=_at_or_after(t_b),
+                       **_solve_kw(loop))
     hit = _Prefix(loop, sol)
     _CACHE[key] = hit
     STATS["prefixes"] += 1
@@ -322,13 +354,14 @@ def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
     t_dep = _departure_time(loop, pre)
     if t_dep is None:
         return None
-    t_b = t_dep - BRANCH_BEFORE
-    if not (pre.t_final + BRANCH_BEFORE < t_b < t_end):
+    t_b = _branch_time(t_dep, loop)
+    if not (pre.t_final < t_b and t_dep < t_end):
         return None
     key = (_departure_family(scenario_name, overrides), float(t_b))
     got = _DEP_CACHE.get(key)
     if got is None:
-        mid = hybrid.solve(loop.system, pre, t_b, 100_000 - int(pre.j_final), check=False, **_solve_kw(loop))
+        mid = hybrid.solve(loop.system, pre, t_end, 100_000 - int(pre.j_final), check=False, stop=_at_or_after(t_b),
+                           **_solve_kw(loop))
         got = (loop, mid, _values_at(loop.system, mid, _check_indices(mid)))
         _DEP_CACHE[key] = got
         STATS["departures"] += 1
@@ -337,7 +370,7 @@ def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
     else:
         _DEP_CACHE.move_to_end(key)
     loop_m, mid, ref = got
-    if str(mid.termination) != "T_END" or mid.t_final != t_b:
+    if not _ended_between(mid, t_b, t_dep - BRANCH_BEFORE):
         return None
     # still berthed at its end (no abort or early departure under this wind), and not at a boundary
     t_dep_end = _departure_time(loop, mid)
@@ -363,12 +396,12 @@ def _branched(scenario_name, overrides, stop_when):
     if not (0.0 < onset < float(sim["t_end"])):
         return None
     t0 = time.perf_counter()
-    t_b = onset - BRANCH_BEFORE
+    t_b = onset - BRANCH_BEFORE - float(sim["max_step"])
     if t_b <= 0.0:
         return None
     hit = _prefix(scenario_name, overrides, cfg, t_b)
     loop_p, pre = hit
-    if str(pre.termination) != "T_END" or pre.t_final != t_b:
+    if not _ended_between(pre, t_b, onset - BRANCH_BEFORE):
         return None
     loop = closed_loop.build(cfg)
     if hit.reference is None:

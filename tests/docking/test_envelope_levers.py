@@ -2,9 +2,8 @@
 
 A seeded subset of envelope points (speed, direction, method, gusts) is run twice: plainly
 (``docking.run``, to ``sim.t_end``) and with both levers (``docking.envelope.fast.run``).
-Verdicts (success and failed criterion) must be identical; the switch times before the wind
-(berthing) identical, the others within SWITCH_TOL; benchmarks/bench_envelope.py reports
-the measured deviations.
+Verdicts (success and failed criterion) and switch times must be identical: a branched run
+repeats the full run's solver steps (its prefix ends at one of them).
 """
 
 import numpy as np
@@ -18,9 +17,8 @@ from docking.errors import ConfigError
 from docking.settle import settled_stop
 
 BASE = "s2_unb1_reset05"
-#: s: the branched arc restarts the solver at the wind onset; a switch found by sampling
-#: (clear_time, refined on the dense output) moves by about the solver's tolerance
-SWITCH_TOL = 0.05
+#: s: a branched run continues its prefix from a natural step end of the full run with the step
+#: size the full run takes next, so it repeats the full run's steps: switch times are equal (0 s)
 
 
 def _points(n=20, seed=12):
@@ -56,7 +54,7 @@ def test_levers_keep_verdicts(operation):
                 # a stopped run may end before a later switch of the full run
                 assert b is None and str(lev.solution.termination) == "STOPPED" or a == b, (p, key)
             else:
-                assert abs(a - b) <= SWITCH_TOL, (p, key, a, b)
+                assert a == b, (p, key, a, b)
         n_fail += not full.success
         n_stopped += str(lev.solution.termination) == "STOPPED"
     # runs branch from a prefix; one whose branch cannot be taken or ends in a numerical failure falls
@@ -135,12 +133,16 @@ def test_methods_of_one_wind_point_share_the_departure_prefix(wind):
         full = docking.run(BASE, ov)
         lev = fast.run(BASE, ov, judged=judged)
         assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion), ov
-        assert lev.metrics["unberthing_start"] == pytest.approx(full.metrics["unberthing_start"], abs=1e-6)
+        assert lev.metrics["unberthing_start"] == full.metrics["unberthing_start"]
+        # the same solver steps as the full run, bit for bit, up to where the settled stop ended it
+        n = len(lev.solution.t)
+        assert np.array_equal(lev.solution.t, full.solution.t[:n])
+        assert np.array_equal(lev.solution.x, full.solution.x[:n])
         for key in ("clear_time", "handover_time"):
             a, b = full.metrics[key], lev.metrics[key]
             assert (a is None) == (b is None) or str(lev.solution.termination) == "STOPPED", (ov, key)
             if a is not None and b is not None:
-                assert abs(a - b) <= SWITCH_TOL, (ov, key, a, b)
+                assert a == b, (ov, key, a, b)
     # the quay phase under this wind was simulated once; every method continued from it
     assert fast.STATS["departures"] - before["departures"] == 1
     assert fast.STATS["from_departure"] - before["from_departure"] == len(runs)
@@ -150,12 +152,13 @@ def test_departure_prefix_refused_where_the_quay_phase_differs():
     from docking import closed_loop, scenario
     runs = _method_runs({"wind.speed": 3.0, "wind.direction_from": 120.0}, ("UNB1:0.5", "UNB2:SW1"))
     cfg = scenario.load(BASE, runs[0])
-    hit = fast._prefix(BASE, runs[0], cfg, float(cfg["wind"]["onset"]) - fast.BRANCH_BEFORE)
-    fast._DEP_CACHE.clear()
     loop = closed_loop.build(cfg)
+    hit = fast._prefix(BASE, runs[0], cfg, fast._branch_time(cfg["wind"]["onset"], loop))
+    fast._DEP_CACHE.clear()
     mid = fast._departure_prefix(BASE, runs[0], hit, loop, 400.0)
-    assert mid is not None and mid.t_final == pytest.approx(docking.run(BASE, runs[0]).metrics["unberthing_start"]
-                                                           - fast.BRANCH_BEFORE, abs=1e-6)
+    t_dep = docking.run(BASE, runs[0]).metrics["unberthing_start"]
+    # it ends at a step end at least max_step + BRANCH_BEFORE before the departure, at most BRANCH_BEFORE
+    assert mid is not None and fast._branch_time(t_dep, loop) <= mid.t_final <= t_dep - fast.BRANCH_BEFORE
     other = closed_loop.build(scenario.load(BASE, runs[1]))
     assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is mid        # the same quay phase
     other.controller.hold = False       # holds differently at the quay: must not continue from it
