@@ -40,9 +40,9 @@ methods of one wind point one after another.
 The branch is checked, never assumed: the run's closed loop must have the prefix's state
 names and initial state, and its flow map, flow and jump guards must give the same values
 as the prefix's closed loop at (a sample of) the prefix's points; otherwise the run is a full
-run; so is a branched run that ends with a numerical failure (``termination.is_failure``),
-and a run whose prefix ends in or within :data:`BOUNDARY_MARGIN` of the jump set (a
-controller timer expiring at the branch).
+run; so is a run whose prefix ends in or within :data:`BOUNDARY_MARGIN` of the jump set (a
+controller timer expiring at the branch). A branched run that ends in a numerical failure
+(a Zeno accumulation at the quay, say) is the full run's failure and is kept.
 """
 
 from __future__ import annotations
@@ -75,8 +75,9 @@ DEPARTURE_KEYS = ("unberthing.",)
 
 _CACHE = OrderedDict()
 _DEP_CACHE = OrderedDict()
-#: Counters of this process: runs branched, full, prefixes simulated, branched runs redone in full,
-#: departure prefixes simulated, runs continued from one (for benchmarks).
+#: Counters of this process: runs branched, full, prefixes simulated, branched runs redone in full
+#: (none since branched runs are the full runs), departure prefixes simulated, runs continued from
+#: one (for benchmarks).
 STATS = {"branched": 0, "full": 0, "prefixes": 0, "refull": 0, "departures": 0, "from_departure": 0}
 
 
@@ -100,13 +101,12 @@ def run(scenario_name, overrides=None, *, judged=None, settle=True, share_prefix
     stop_when = (("settled", tuple(judged)) if judged is not None else "settled") if settle else None
     if share_prefix:
         res = _branched(scenario_name, dict(overrides or {}), stop_when)
-        if res is not None and not res.solution.termination.is_failure:
+        if res is not None:
+            # a numerical failure too is the full run's: the branched run takes its steps (until
+            # issue 12's second session a prefix clipped its last step, and a failing branched run
+            # was redone in full so that the restart could not decide a verdict)
             STATS["branched"] += 1
             return res
-        if res is not None:
-            # a numerical failure (e.g. a Zeno burst of quay contacts at the wind onset) after the
-            # restart: never let the restart decide a verdict, run it in full
-            STATS["refull"] += 1
     STATS["full"] += 1
     return api.run(scenario_name, overrides, stop_when=stop_when)
 

@@ -163,3 +163,17 @@ def test_departure_prefix_refused_where_the_quay_phase_differs():
     assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is mid        # the same quay phase
     other.controller.hold = False       # holds differently at the quay: must not continue from it
     assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is None
+
+
+def test_a_branched_run_that_fails_numerically_is_the_full_run():
+    # UNB1:0.5 from 130 deg at 5.625 m/s ends ZENO at the quay (corner contacts accumulate, 206.4 s):
+    # the branched run, kept as it is, ends the same way at the same instant, state for state
+    judged = OPERATIONS["unberthing"].judged
+    (ov,) = _method_runs({"wind.speed": 5.625, "wind.direction_from": 130.0}, ("UNB1:0.5",))
+    full = docking.run(BASE, ov)
+    before = dict(fast.STATS)
+    lev = fast.run(BASE, ov, judged=judged)
+    assert fast.STATS["branched"] - before["branched"] == 1 and fast.STATS["full"] == before["full"]
+    assert str(full.solution.termination) == "ZENO" and str(lev.solution.termination) == "ZENO"
+    assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion) == (False, "termination")
+    assert np.array_equal(lev.solution.t, full.solution.t) and np.array_equal(lev.solution.x, full.solution.x)
