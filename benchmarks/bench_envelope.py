@@ -158,9 +158,17 @@ def real(a):
     if a.workers > 1:
         # the throughput curve over workers: the default levers on 1 worker beside the rows above
         configs.append(("both, 1 worker", dict(settle=True, share_prefix=True, workers=1)))
+    if a.workers == 0 and not a.quick:
+        # in-process only (a module switch): the shared prefix without its second level
+        configs.insert(3, ("both, no departure prefix", dict(settle=True, share_prefix=True, _dep=False)))
     base = None
     for name, lev in configs:
+        lev = dict(lev)
+        fast.DEPARTURE_PREFIX = lev.pop("_dep", True)
+        fast._CACHE.clear()
+        fast._DEP_CACHE.clear()
         res, wall, cpu, rss = _timed_cpu(**{**kw, **lev})
+        fast.DEPARTURE_PREFIX = True
         speeds = [(r.method, r.direction_from, r.speed, r.first_fail) for r in res.rows]
         if base is None:
             base = (wall, speeds)

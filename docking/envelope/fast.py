@@ -69,6 +69,8 @@ BOUNDARY_MARGIN = 1e-6
 
 #: Departure prefixes (one per wind point and family) a worker process keeps.
 DEPARTURE_CACHE_SIZE = 32
+#: Take the second level (the departure prefix); False leaves only the first (for benchmarks).
+DEPARTURE_PREFIX = True
 #: Scenario keys (by prefix) that act only from departure on: runs differing only in these share
 #: the departure prefix.
 DEPARTURE_KEYS = ("unberthing.",)
@@ -426,7 +428,7 @@ def _branched(scenario_name, overrides, stop_when):
             kw["stop"] = rule
     t_end = float(sim["t_end"])
     start = pre
-    mid = _departure_prefix(scenario_name, overrides, hit, loop, t_end)
+    mid = _departure_prefix(scenario_name, overrides, hit, loop, t_end) if DEPARTURE_PREFIX else None
     if mid is not None:
         state = rule.get_state() if rule is not None else None
         if rule is not None and _feed(rule, mid):
