@@ -65,12 +65,11 @@ Different:
 
 from __future__ import annotations
 
-import math
-import numbers
-
 import numpy as np
 
 from .solution import FlowSegment, HybridSolution, TerminationCause
+# the constants of hybrid.solver's rules, with the same meaning (one definition)
+from .solver import _CARRY, _ESCAPE, _STALL_RATIO, _STALL_STEPS, _ZENO_MIN_RUN, _ZERO_ULPS, _check_span, _check_steps
 
 __all__ = ["VectorizedSystem", "solve_ensemble"]
 
@@ -98,13 +97,6 @@ _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 _EXPONENT = -1.0 / 5.0          # 1 / (order of the error estimate + 1)
 _EPS = np.finfo(float).eps
 
-# the constants of hybrid.solver's rules, with the same meaning
-_ZENO_MIN_RUN = 10
-_ZERO_ULPS = 64.0
-_STALL_RATIO = 1e-6
-_STALL_STEPS = 1000
-_ESCAPE = 1e6
-_CARRY = 1e3
 _RING = 9                       # flow lengths kept per member for the geometric trend (the last 9)
 
 
@@ -226,10 +218,6 @@ def _rms(a):
     return np.sqrt(np.mean(a * a, axis=1))
 
 
-def _positive_real(v):
-    return isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0
-
-
 def _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, event_scan, set_tol, zeno_jumps,
            zeno_ratio, max_steps, dense_output):
     if not isinstance(system, VectorizedSystem):
@@ -251,19 +239,7 @@ def _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, e
     if float(np.max(np.abs(X0))) > 1e150:
         raise ValueError("x0 has a component of magnitude > 1e150: its square overflows, so no error estimate "
                          "is meaningful; rescale the state")
-    try:
-        t0, tf = (float(v) for v in t_span)
-    except (TypeError, ValueError):
-        raise ValueError(f"t_span must be a pair (t0, t_end) of numbers, got {t_span!r}") from None
-    if not math.isfinite(t0) or math.isnan(tf) or tf < t0:
-        raise ValueError(f"t_span must be (t0, t_end) with t0 finite and t_end >= t0 (or inf), got {t_span!r}")
-    if j_max is None or isinstance(j_max, bool) or not isinstance(j_max, numbers.Real) or math.isnan(j_max) \
-            or j_max < 0 or (j_max != math.inf and int(j_max) != j_max):
-        raise ValueError(f"j_max must be a non-negative integer or inf, got {j_max!r}")
-    if tf == math.inf and j_max == math.inf:
-        raise ValueError("t_span=(t0, inf) needs a finite j_max (with both infinite the run need not end)")
-    if not isinstance(j0, numbers.Integral) or isinstance(j0, bool):
-        raise TypeError(f"j0 must be an integer, got {j0!r}")
+    t0, tf = _check_span(t_span, j_max, j0)
     P = None
     if p is not None:
         try:
@@ -273,30 +249,8 @@ def _check(system, x0, t_span, j_max, j0, p, rtol, atol, max_step, first_step, e
                 from None
         if P.ndim == 0 or P.shape[0] != N:
             raise ValueError(f"p must have one row per member: shape ({N}, ...), got shape {P.shape}")
-    for name, v in (("rtol", rtol), ("set_tol", set_tol)):
-        if not _positive_real(v):
-            raise ValueError(f"{name} must be a positive finite number, got {v!r}")
-    try:
-        a = np.asarray(atol, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"atol must be a positive finite number or one per state, got {atol!r}") from None
-    if a.ndim > 1 or (a.ndim == 1 and a.size != n) or not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise ValueError(f"atol must be a positive finite number or {n} of them, got {atol!r}")
-    scale = max(abs(t0), abs(tf) if math.isfinite(tf) else 0.0)
-    floor = 1024 * float(np.spacing(scale)) if scale > 0 else 0.0
-    if not (isinstance(max_step, numbers.Real) and max_step > 0) or math.isnan(max_step) or max_step < floor:
-        raise ValueError(f"max_step must be positive and at least 1024 spacings of t ({floor:.3g} on this "
-                         f"t_span), got {max_step!r}")
-    if first_step is not None and not (isinstance(first_step, numbers.Real) and 0 < first_step < math.inf):
-        raise ValueError(f"first_step must be positive and finite, or None, got {first_step!r}")
-    if not isinstance(event_scan, numbers.Integral) or isinstance(event_scan, bool) or event_scan < 0:
-        raise ValueError(f"event_scan must be a non-negative integer, got {event_scan!r}")
-    if not isinstance(zeno_jumps, numbers.Integral) or isinstance(zeno_jumps, bool) or zeno_jumps < 2:
-        raise ValueError(f"zeno_jumps must be an integer >= 2, got {zeno_jumps!r}")
-    if not (isinstance(zeno_ratio, numbers.Real) and 0 < zeno_ratio < 1):
-        raise ValueError(f"zeno_ratio must be a number in (0, 1), got {zeno_ratio!r}")
-    if not isinstance(max_steps, numbers.Integral) or isinstance(max_steps, bool) or max_steps < 1:
-        raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
+    a = _check_steps(n, t0, tf, rtol, atol, set_tol, max_step, first_step, event_scan, zeno_jumps, zeno_ratio,
+                     max_steps)
     if not isinstance(dense_output, (bool, np.bool_)):
         raise TypeError(f"dense_output must be True or False, got {dense_output!r}")
     return X0, t0, tf, P, np.broadcast_to(a, (n,)).copy()

@@ -201,6 +201,29 @@ def _check_options(system, x0, t_span, j_max, j0, priority, method, rtol, atol, 
     if big > 1e150:
         raise ValueError(f"x0 has a component of magnitude {big:.3g} > 1e150: its square overflows, so no "
                          "error estimate of the ODE solver is meaningful; rescale the state")
+    t0, tf = _check_span(t_span, j_max, j0)
+    try:
+        priority = Priority(priority).value
+    except ValueError:
+        raise ValueError(f"priority must be one of {', '.join(PRIORITIES)} (or hybrid.Priority), "
+                         f"got {priority!r}") from None
+    if isinstance(method, str):
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)} or an OdeSolver subclass, got {method!r}")
+        method = METHODS[method]
+    elif not (isinstance(method, type) and issubclass(method, OdeSolver)):
+        raise ValueError(f"method must be one of {', '.join(METHODS)} or an OdeSolver subclass, got {method!r}")
+    _check_steps(x0.size, t0, tf, rtol, atol, set_tol, max_step, first_step, event_scan, zeno_jumps, zeno_ratio,
+                 max_steps)
+    if zeno_time is not None and not (isinstance(zeno_time, numbers.Real) and zeno_time >= 0):
+        raise ValueError(f"zeno_time must be >= 0 or None, got {zeno_time!r}")
+    if on_zeno is not None and not callable(on_zeno):
+        raise TypeError(f"on_zeno must be None or a callable (x, t, j) -> state, got {type(on_zeno).__name__}")
+    return x0, t0, tf, method, priority
+
+
+def _check_span(t_span, j_max, j0):
+    """``(t0, t_end)`` of a checked ``t_span``, with ``j_max`` and ``j0`` checked (solve, solve_ensemble)."""
     try:
         t0, tf = (float(v) for v in t_span)
     except (TypeError, ValueError):
@@ -217,17 +240,13 @@ def _check_options(system, x0, t_span, j_max, j0, priority, method, rtol, atol, 
         raise ValueError("t_span=(t0, inf) needs a finite j_max (with both infinite the run need not end)")
     if not _is_int(j0):
         raise TypeError(f"j0 must be an integer (the jump counter of x0), got {j0!r}")
-    try:
-        priority = Priority(priority).value
-    except ValueError:
-        raise ValueError(f"priority must be one of {', '.join(PRIORITIES)} (or hybrid.Priority), "
-                         f"got {priority!r}") from None
-    if isinstance(method, str):
-        if method not in METHODS:
-            raise ValueError(f"method must be one of {', '.join(METHODS)} or an OdeSolver subclass, got {method!r}")
-        method = METHODS[method]
-    elif not (isinstance(method, type) and issubclass(method, OdeSolver)):
-        raise ValueError(f"method must be one of {', '.join(METHODS)} or an OdeSolver subclass, got {method!r}")
+    return t0, tf
+
+
+def _check_steps(n, t0, tf, rtol, atol, set_tol, max_step, first_step, event_scan, zeno_jumps, zeno_ratio,
+                 max_steps):
+    """Check the tolerances and step options of a run of ``n`` states on ``[t0, tf]`` (solve,
+    solve_ensemble); returns ``atol`` as an array (a scalar or one per state)."""
     for name, v in (("rtol", rtol), ("set_tol", set_tol)):
         if not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive finite number, got {v!r}")
@@ -235,8 +254,8 @@ def _check_options(system, x0, t_span, j_max, j0, priority, method, rtol, atol, 
         a = np.asarray(atol, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"atol must be a positive finite number or one per state, got {atol!r}") from None
-    if a.ndim > 1 or (a.ndim == 1 and a.size != x0.size) or not np.all(np.isfinite(a)) or np.any(a <= 0):
-        raise ValueError(f"atol must be a positive finite number or {x0.size} of them, got {atol!r}")
+    if a.ndim > 1 or (a.ndim == 1 and a.size != n) or not np.all(np.isfinite(a)) or np.any(a <= 0):
+        raise ValueError(f"atol must be a positive finite number or {n} of them, got {atol!r}")
     scale = max(abs(t0), abs(tf) if math.isfinite(tf) else 0.0)
     floor = 1024 * float(np.spacing(scale)) if scale > 0 else 0.0
     if not (isinstance(max_step, numbers.Real) and max_step > 0) or math.isnan(max_step) or max_step < floor:
@@ -248,15 +267,11 @@ def _check_options(system, x0, t_span, j_max, j0, priority, method, rtol, atol, 
         raise ValueError(f"event_scan must be a non-negative integer, got {event_scan!r}")
     if not _is_int(zeno_jumps) or zeno_jumps < 2:
         raise ValueError(f"zeno_jumps must be an integer >= 2, got {zeno_jumps!r}")
-    if zeno_time is not None and not (isinstance(zeno_time, numbers.Real) and zeno_time >= 0):
-        raise ValueError(f"zeno_time must be >= 0 or None, got {zeno_time!r}")
     if not (isinstance(zeno_ratio, numbers.Real) and 0 < zeno_ratio < 1):
         raise ValueError(f"zeno_ratio must be a number in (0, 1), got {zeno_ratio!r}")
-    if on_zeno is not None and not callable(on_zeno):
-        raise TypeError(f"on_zeno must be None or a callable (x, t, j) -> state, got {type(on_zeno).__name__}")
     if not _is_int(max_steps) or max_steps < 1:
         raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
-    return x0, t0, tf, method, priority
+    return a
 
 
 def solve(system, x0, t_span, j_max=10**6, *, j0=0, priority="jump", method="RK45", rtol=1e-6, atol=1e-9,
