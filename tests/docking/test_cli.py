@@ -209,8 +209,11 @@ def test_keyboard_interrupt_exits_130_with_one_line(capsys, monkeypatch):
 def test_ctrl_c_in_a_real_process_exits_130_without_traceback():
     import signal
     import time
+    # the child gets the default SIGINT action even where this process was started with SIGINT
+    # ignored (a background job of a shell, nohup): Python then turns it into KeyboardInterrupt
     p = subprocess.Popen([sys.executable, "-m", "docking", "run", "s1_unb1_reset05", "--set", "sim.max_step=0.01"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(3.0)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)
