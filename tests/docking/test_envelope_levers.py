@@ -177,3 +177,30 @@ def test_a_branched_run_that_fails_numerically_is_the_full_run():
     assert str(full.solution.termination) == "ZENO" and str(lev.solution.termination) == "ZENO"
     assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion) == (False, "termination")
     assert np.array_equal(lev.solution.t, full.solution.t) and np.array_equal(lev.solution.x, full.solution.x)
+
+
+def test_a_rule_deciding_inside_the_departure_prefix_sends_the_run_back_to_the_first_level(monkeypatch):
+    # no criterion of the thesis operations is decided at the quay, so make the rule "decide" on
+    # the departure prefix's samples: the run must continue from the first level, from the rule's
+    # state after the prefix, and still be the full run
+    judged = OPERATIONS["unberthing"].judged
+    (ov,) = _method_runs({"wind.speed": 3.0, "wind.direction_from": 120.0}, ("UNB1:0.5",))
+    full = docking.run(BASE, ov)
+    fast._DEP_CACHE.clear()
+    feed = fast._feed
+    seen = []
+
+    def feed_deciding_on_the_quay_phase(rule, sol):
+        if sol.t[0] > 100.0:            # the departure prefix (the first level starts at t = 0)
+            seen.append(sol.t[0])
+            for k in range(len(sol.t) // 2):        # changes the rule's state, then "decides"
+                rule(sol.x[k], float(sol.t[k]), int(sol.j[k]))
+            return True
+        return feed(rule, sol)
+    monkeypatch.setattr(fast, "_feed", feed_deciding_on_the_quay_phase)
+    before = dict(fast.STATS)
+    lev = fast.run(BASE, ov, judged=judged)
+    assert seen and fast.STATS["from_departure"] == before["from_departure"]
+    assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion)
+    n = len(lev.solution.t)
+    assert np.array_equal(lev.solution.t, full.solution.t[:n]) and np.array_equal(lev.solution.x, full.solution.x[:n])
