@@ -756,6 +756,16 @@ class Quay:
         G = np.array([c, s, g3])
         return 1.0 / float(G @ np.array(self._Mi) @ G)
 
+    def corner_coupling(self, psi, i, k):
+        """kappa = (G_i M^-1 G_k)^2 / ((G_i M^-1 G_i)(G_k M^-1 G_k)) of walls ``i``, ``k`` at heading
+        ``psi`` [rad] (dimensionless, in [0, 1]): the factor by which one round of alternating plastic
+        impacts on the two walls shrinks the normal speeds (0: the walls' normals are kinetically
+        orthogonal, an impact on one leaves the other's normal speed unchanged)."""
+        Mi = np.array(self._Mi)
+        G = [np.array(self.geometry(0.0, 0.0, math.cos(psi), math.sin(psi), 0.0, 0.0, 0.0, w)[:3]) for w in (i, k)]
+        gik = float(G[0] @ Mi @ G[1])
+        return gik * gik / (float(G[0] @ Mi @ G[0]) * float(G[1] @ Mi @ G[1]))
+
     def step_penetration_bound(self, psi, impact_speed, push=0.0, wall=0):
         """Largest penetration [m] of ``step`` after an impact at ``impact_speed`` [m/s] with a normal push
         ``push`` [N] into the wall: w^2 / (2 a), a = (F_q - push) / m_eff (inf if push >= F_q)."""

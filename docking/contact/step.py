@@ -6,6 +6,39 @@ flips at p = 0. The Filippov sliding motion on p = 0 is mode 2: entered when the
 p = 0 with |w| <= ``slide_speed`` (or when the next bounce would be shorter than
 ``slide_length``) and the equivalent force lies in [0, F_q]; left when it leaves that interval
 (see :mod:`docking.quay` for the whole model).
+
+Corner rule (resting on two walls). When the vessel arrives at wall i while another wall k is
+already sliding, the plastic projection ``w_i = w_k = 0`` may need wall k to pull (its impulse
+< 0), because the walls' normals are coupled through the inverse mass matrix: a blow on wall i
+throws the vessel off wall k with ``w_k = -(G_k M^-1 G_i / G_i M^-1 G_i) w_i``. The
+frictionless answer is to let k go; the load brings the vessel back to k, whose arrival releases
+i in turn, and so on: alternating plastic impacts whose normal speeds shrink by the factor
+
+    kappa = (G_i M^-1 G_k)^2 / ((G_i M^-1 G_i) (G_k M^-1 G_k))   (dimensionless, in [0, 1])
+
+per round (the squared cosine of the angle between the two normals in the kinetic metric), a
+Zeno sequence whose limit is the vessel resting on both walls. Where kappa is tiny the sequence
+dies out by itself in a few impacts (kappa = 1.3e-5 to 2.6e-4 in the thesis scenarios'
+corner departures: three impacts); where it is not (kappa = 0.023 with the vessel turned ~19 deg
+in the corner under a 5.6 m/s onshore wind from 130 deg: tens of impacts, the solver's
+accumulation detector ends the run ZENO) the model takes the limit at once:
+
+    at an arrival at wall i that becomes sliding, every sliding wall k that the projection
+    releases is held too (mode 2, w_k = 0 by the joint plastic impulse) if
+        |w_k| <= slide_speed [m/s] (it would only creep away),
+        kappa_ik >= CORNER_COUPLING (= 1e-3), and
+        with all of them held, every multiplier lies in [0, F_q] [N] (the load pushes the vessel
+        into each wall and no wall gives way).
+
+The joint projection dissipates kinetic energy (the M-orthogonal projection onto
+``{w_i = w_k = 0}``; booked on wall i), and is the limit of the alternating single-wall
+projections. Physically: a vessel pushed into a corner comes to rest against both walls, as a
+bouncing ball comes to rest, instead of rattling between them ever faster. The threshold is
+assumed, because below it (a round contracts the speeds more than 1000-fold) the plain
+sequence ends within a few impacts and the thesis scenarios' metrics are those of the plain
+model (``tests/docking/test_regression_metrics.py``): applying the rule at any kappa moves them
+(s1_unb1_noreset's slide distance by 1.6e-5 relative, s2_unb2_sw2's, whose corner exchange
+happens at the instant of departure, by 4 %).
 """
 
 from __future__ import annotations
@@ -16,7 +49,13 @@ from .. import registry as _registry
 from ..errors import ConfigError, check_nonnegative, check_positive
 from . import CONSTRAINED, ImpactContact
 
-__all__ = ["StepContact", "STEP"]
+__all__ = ["StepContact", "STEP", "CORNER_COUPLING"]
+
+#: Smallest corner coupling kappa (dimensionless, module docstring) at which an arrival that would
+#: knock the vessel off a sliding wall at creeping speed holds both walls instead (assumed, because
+#: below it the alternating impacts die out within a few and the thesis scenarios' corners have
+#: kappa <= 2.6e-4; the 130 deg onshore-wind corner that ended ZENO has 0.023).
+CORNER_COUPLING = 1e-3
 
 
 class StepContact(ImpactContact):
@@ -69,6 +108,7 @@ class StepContact(ImpactContact):
         if kind == "arrive":
             z[b + 1] = w
         nu_p, z2, lam_i = quay.project_into(eta, nu, z, tau_ext, i, 2.0)
+        nu_p, z2, lam_i = self._rest_in_corner(quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i)
         if 0.0 <= lam_i <= quay.step_force:
             # amplitude of the next bounce: w^2 m_eff / (2 a), a the smaller of the normal decelerations
             # outside (lam_i / m_eff) and inside ((F_q - lam_i) / m_eff)
@@ -80,5 +120,31 @@ class StepContact(ImpactContact):
         z[b] = 1.0 if kind == "arrive" else 0.0
         return nu, z
 
+    def _rest_in_corner(self, quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i):
+        """The corner rule (module docstring): hold every sliding wall that the projection into
+        wall i released creeping (|w_k| <= ``slide_speed``) at a corner coupled with kappa >=
+        :data:`CORNER_COUPLING`, when all multipliers of the walls then held lie in [0, F_q];
+        otherwise the projection ``(nu_p, z2, lam_i)`` unchanged."""
+        cm = self.constrained_mode
+        released = [k for k in range(quay.n_walls)
+                    if k != i and abs(z[4 * k] - cm) < 0.5 and abs(z2[4 * k] - cm) >= 0.5]
+        if not released:
+            return nu_p, z2, lam_i
+        cp, sp = math.cos(eta[2]), math.sin(eta[2])
+        u, v, r = float(nu_p[0]), float(nu_p[1]), float(nu_p[2])
+        for k in released:
+            if abs(quay.geometry(eta[0], eta[1], cp, sp, u, v, r, k)[4]) > quay.slide_speed:
+                return nu_p, z2, lam_i
+            if quay.corner_coupling(eta[2], i, k) < CORNER_COUPLING:
+                return nu_p, z2, lam_i
+        held = [i] + [k for k in range(quay.n_walls) if k != i and abs(z[4 * k] - cm) < 0.5]
+        nu_all, _ = quay.impulse(eta, nu, held, [0.0] * len(held))
+        z3 = list(z)
+        for k in held:
+            z3[4 * k] = cm
+        lam = quay._evaluate(eta, tuple(nu_all.tolist()), z3, tau_ext)[6]
+        if all(lam[k] is not None and 0.0 <= lam[k] <= quay.step_force for k in held):
+            return nu_all, z3, lam[i]
+        return nu_p, z2, lam_i
 
 STEP = _registry.CONTACT_MODELS.register("step", StepContact())
