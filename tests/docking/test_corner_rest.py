@@ -1,0 +1,122 @@
+"""The step model's corner rule (docking/contact/step.py): a vessel pushed into a corner comes to rest
+on both walls instead of ending ZENO in alternating plastic impacts.
+
+Each test also runs with the rule switched off (``CORNER_COUPLING`` above 1, so no corner qualifies)
+and checks that the ZENO ending then comes back: the tests would fail without the rule.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import docking
+import docking.contact.step as step
+import hybrid
+from docking import quay as Q
+from docking import thrusters as T
+from docking import vessel as V
+from docking.envelope.methods import parse_method
+from docking.envelope.operations import operation_overrides
+
+CS3 = V.preset("cs3")
+TH = T.preset("cs3")
+OFF = 2.0          # a CORNER_COUPLING no corner reaches (kappa <= 1): the plain model
+
+
+def test_corner_coupling_closed_form():
+    q = Q.Quay(Q.thesis_corner(), "step", CS3, TH)
+    Mi = np.linalg.inv(CS3.M)
+    for psi in (0.3, 0.8, 1.24, 2.0):
+        G0 = np.array([math.cos(-psi), math.sin(-psi), 0.0])            # wall N = 3, beta 0
+        G1 = np.array([math.cos(math.pi / 2 - psi), math.sin(math.pi / 2 - psi), 0.0])
+        kappa = (G0 @ Mi @ G1) ** 2 / ((G0 @ Mi @ G0) * (G1 @ Mi @ G1))
+        assert q.corner_coupling(psi, 0, 1) == pytest.approx(kappa, rel=1e-12)
+        assert q.corner_coupling(psi, 1, 0) == pytest.approx(kappa, rel=1e-12)
+        assert 0.0 <= kappa <= 1.0
+    # heading along the walls: the normals are body x and y, kinetically decoupled (M^-1 has no
+    # surge-sway term for cs3): an impact on one wall leaves the other's normal speed alone
+    assert q.corner_coupling(math.pi / 2, 0, 1) < 1e-12
+
+
+def _push_into_corner(psi0, FN=3.0, FE=3.0, t_end=60.0):
+    """The vessel at rest 0.2 m off both walls, heading psi0, under a constant NED load (FN, FE) [N]
+    into the corner."""
+    q = Q.Quay(Q.thesis_corner(), "step", CS3, TH)
+
+    def tau(t, x):
+        c, s = math.cos(x[2]), math.sin(x[2])
+        return (c * FN + s * FE, -s * FN + c * FE, 0.0)
+
+    x0 = np.r_[[2.8, 4.8, psi0, 0.0, 0.0, 0.0], q.initial_state([2.8, 4.8, psi0])]
+    sol = hybrid.solve(Q.open_loop_system(q, tau), x0, (0.0, t_end), j_max=2000, rtol=1e-9, atol=1e-11)
+    return q, sol
+
+
+@pytest.mark.parametrize("psi0", [0.8, 1.0])
+def test_vessel_pushed_into_a_turned_corner_rests_on_both_walls(psi0, monkeypatch):
+    q, sol = _push_into_corner(psi0)
+    assert q.corner_coupling(psi0, 0, 1) > step.CORNER_COUPLING    # the rule's regime
+    assert sol.termination == hybrid.TerminationCause.T_END, sol.message
+    xf = sol.x[-1]
+    assert xf[6] == 2.0 and xf[10] == 2.0                           # resting (sliding mode) on both
+    assert abs(xf[0] - 3.0) < 1e-6 and abs(xf[1] - 5.0) < 1e-6
+    assert np.hypot(xf[3], xf[4]) < 1e-6
+    # penetration bounded by the kinematics of the fastest impact (push <= |F| = 4.24 N on either wall)
+    w_max = max(abs(x[k]) for x in sol.x for k in (7, 11))
+    bound = max(q.step_penetration_bound(psi, w_max, math.hypot(3.0, 3.0), wall)
+                for psi in np.linspace(sol.x[:, 2].min(), sol.x[:, 2].max(), 5) for wall in (0, 1))
+    assert 0.0 < sol.x[:, 0].max() - 3.0 <= bound and 0.0 < sol.x[:, 1].max() - 5.0 <= bound
+    # the held walls' multipliers carry the load: the NED push into the corner, both positive
+    out = q.outputs(xf[:3], xf[3:6], xf[6:], (math.cos(xf[2]) * 3 + math.sin(xf[2]) * 3,
+                                               -math.sin(xf[2]) * 3 + math.cos(xf[2]) * 3, 0.0))
+    assert out[0].force > 0 and out[1].force > 0
+    assert np.all(sol.x[:, 8] >= -1e-15) and np.all(sol.x[:, 12] >= -1e-15)   # dissipated, never gained
+    # without the rule, the same corner rattles into ZENO with one wall held, the other bouncing
+    monkeypatch.setattr(step, "CORNER_COUPLING", OFF)
+    _, plain = _push_into_corner(psi0)
+    assert plain.termination == hybrid.TerminationCause.ZENO
+    assert sorted(plain.x[-1, [6, 10]].tolist()) == [0.0, 2.0]
+
+
+def test_corner_at_thesis_heading_is_left_to_the_plain_model(monkeypatch):
+    """Heading ~90 deg (the thesis berth): kappa ~ 0, the rule cannot fire; the run is the plain
+    model's, jump for jump."""
+    q, sol = _push_into_corner(math.pi / 2 - 0.02, t_end=30.0)
+    assert q.corner_coupling(math.pi / 2 - 0.02, 0, 1) < step.CORNER_COUPLING
+    monkeypatch.setattr(step, "CORNER_COUPLING", OFF)
+    _, plain = _push_into_corner(math.pi / 2 - 0.02, t_end=30.0)
+    assert np.array_equal(sol.jump_times, plain.jump_times)
+    assert np.array_equal(sol.x[-1], plain.x[-1])
+
+
+def _onshore_130(monkeypatch=None):
+    base = "s2_unb1_reset05"
+    defaults, forced = operation_overrides("unberthing", base)
+    ov = {**defaults, **parse_method("UNB1:0.5").overrides, **forced, "wind.speed": 5.625,
+          "wind.direction_from": 130.0}
+    return docking.run(base, ov)
+
+
+def test_onshore_wind_130_deg_held_in_the_corner_then_departs(monkeypatch):
+    """The envelope point (UNB1:0.5, wind 5.625 m/s from 130 deg, onset 180 s) that ended ZENO at
+    206.43 s: now the vessel comes to rest on both walls at ~206.4 s, is held there until the
+    unberthing starts (233.07 s) and departs, clear at ~251.5 s."""
+    r = _onshore_130()
+    sol = r.solution
+    assert sol.termination == hybrid.TerminationCause.T_END, sol.message
+    assert r.success, r.failure
+    m = r.metrics
+    assert 230.0 < m["unberthing_start"] < m["clear_time"] < 260.0
+    assert m["max_penetration"] < 1e-3
+    names = sol.state_names
+    i0, i1 = names.index("plant.wall0.mode"), names.index("plant.wall1.mode")
+    held = (sol.t > 207.0) & (sol.t < m["unberthing_start"] - 1.0)
+    assert held.any()
+    assert np.all(sol.x[held, i0] == 2.0) and np.all(sol.x[held, i1] == 2.0)   # resting on both walls
+    # and without the rule: the ZENO of the diagnosis (one wall held, the other bouncing)
+    monkeypatch.setattr(step, "CORNER_COUPLING", OFF)
+    plain = _onshore_130().solution
+    assert plain.termination == hybrid.TerminationCause.ZENO
+    assert 206.0 < plain.zeno_time < 207.0
+    assert sorted(plain.x[-1, [i0, i1]].tolist()) == [0.0, 2.0]
