@@ -79,13 +79,17 @@ def test_vessel_pushed_into_a_turned_corner_rests_on_both_walls(psi0, monkeypatc
     assert sorted(plain.x[-1, [6, 10]].tolist()) == [0.0, 2.0]
 
 
-def test_corner_at_thesis_heading_is_left_to_the_plain_model(monkeypatch):
-    """Heading ~90 deg (the thesis berth): kappa ~ 0, the rule cannot fire; the run is the plain
-    model's, jump for jump."""
-    q, sol = _push_into_corner(math.pi / 2 - 0.02, t_end=30.0)
-    assert q.corner_coupling(math.pi / 2 - 0.02, 0, 1) < step.CORNER_COUPLING
+def test_weakly_coupled_corner_is_left_to_the_plain_model(monkeypatch):
+    """Heading 3 deg off the thesis berth's 90 deg: kappa = 6e-4 < CORNER_COUPLING, the rule does not
+    fire; the run is the plain model's jump for jump, whose own (fast-dying) exchange of impacts ends
+    resting on both walls."""
+    psi0 = math.pi / 2 - 0.05
+    q, sol = _push_into_corner(psi0, t_end=100.0)
+    assert 1e-4 < q.corner_coupling(psi0, 0, 1) < step.CORNER_COUPLING
+    assert sol.termination == hybrid.TerminationCause.T_END, sol.message
+    assert sol.x[-1, 6] == 2.0 and sol.x[-1, 10] == 2.0
     monkeypatch.setattr(step, "CORNER_COUPLING", OFF)
-    _, plain = _push_into_corner(math.pi / 2 - 0.02, t_end=30.0)
+    _, plain = _push_into_corner(psi0, t_end=100.0)
     assert np.array_equal(sol.jump_times, plain.jump_times)
     assert np.array_equal(sol.x[-1], plain.x[-1])
 

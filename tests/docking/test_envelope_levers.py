@@ -165,9 +165,15 @@ def test_departure_prefix_refused_where_the_quay_phase_differs():
     assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is None
 
 
-def test_a_branched_run_that_fails_numerically_is_the_full_run():
-    # UNB1:0.5 from 130 deg at 5.625 m/s ends ZENO at the quay (corner contacts accumulate, 206.4 s):
-    # the branched run, kept as it is, ends the same way at the same instant, state for state
+def test_a_branched_run_that_fails_numerically_is_the_full_run(monkeypatch):
+    # UNB1:0.5 from 130 deg at 5.625 m/s ends ZENO at the quay (corner contacts accumulate, 206.4 s)
+    # in the step model without its corner rule (docking/contact/step.py; CORNER_COUPLING above 1
+    # switches it off): the branched run, kept as it is, ends the same way at the same instant,
+    # state for state
+    import docking.contact.step as step
+    monkeypatch.setattr(step, "CORNER_COUPLING", 2.0)
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
     judged = OPERATIONS["unberthing"].judged
     (ov,) = _method_runs({"wind.speed": 5.625, "wind.direction_from": 130.0}, ("UNB1:0.5",))
     full = docking.run(BASE, ov)
@@ -177,6 +183,8 @@ def test_a_branched_run_that_fails_numerically_is_the_full_run():
     assert str(full.solution.termination) == "ZENO" and str(lev.solution.termination) == "ZENO"
     assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion) == (False, "termination")
     assert np.array_equal(lev.solution.t, full.solution.t) and np.array_equal(lev.solution.x, full.solution.x)
+    fast._CACHE.clear()                 # no prefix of the plain model is reused after the test
+    fast._DEP_CACHE.clear()
 
 
 def test_a_rule_deciding_inside_the_departure_prefix_sends_the_run_back_to_the_first_level(monkeypatch):
