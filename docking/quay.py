@@ -35,7 +35,11 @@ Contact models
     dissipated). Mode 2 applies lam_eq and is left when lam_eq < 0 (to mode 0)
     or lam_eq > F_q (to mode 1, the quay gives way as in the thesis). Without
     this the bounce speeds of a vessel pushed at the wall decay only like 1/k
-    and the simulation would chatter.
+    and the simulation would chatter. In a corner, an arrival that would
+    knock the vessel off a sliding wall at creeping speed holds both walls
+    when they are kinetically coupled (:meth:`Quay.corner_coupling` >=
+    ``docking.contact.step.CORNER_COUPLING``): the limit of the alternating
+    plastic impacts, which otherwise accumulate (ZENO).
     Penetration after an impact at speed w is bounded by the kinematics
     ``w^2 / (2 a)``, ``a = (F_q - F_push) / m_eff``, ``m_eff = 1/(G . M^-1 G)``
     (:meth:`Quay.step_penetration_bound`); damping only makes it smaller.
@@ -762,7 +766,8 @@ class Quay:
         impacts on the two walls shrinks the normal speeds (0: the walls' normals are kinetically
         orthogonal, an impact on one leaves the other's normal speed unchanged)."""
         Mi = np.array(self._Mi)
-        G = [np.array(self.geometry(0.0, 0.0, math.cos(psi), math.sin(psi), 0.0, 0.0, 0.0, w)[:3]) for w in (i, k)]
+        cp, sp = math.cos(psi), math.sin(psi)
+        G = [np.array(self.geometry(0.0, 0.0, cp, sp, 0.0, 0.0, 0.0, w)[:3]) for w in (i, k)]
         gik = float(G[0] @ Mi @ G[1])
         return gik * gik / (float(G[0] @ Mi @ G[0]) * float(G[1] @ Mi @ G[1]))
 

@@ -18,10 +18,10 @@ i in turn, and so on: alternating plastic impacts whose normal speeds shrink by 
 
 per round (the squared cosine of the angle between the two normals in the kinetic metric), a
 Zeno sequence whose limit is the vessel resting on both walls. Where kappa is tiny the sequence
-dies out by itself in a few impacts (kappa = 1.3e-5 to 2.6e-4 in the thesis scenarios'
-corner departures: three impacts); where it is not (kappa = 0.023 with the vessel turned ~19 deg
-in the corner under a 5.6 m/s onshore wind from 130 deg: tens of impacts, the solver's
-accumulation detector ends the run ZENO) the model takes the limit at once:
+dies out by itself in a few impacts (kappa = 1.3e-5 in s1_unb1_noreset's and 2.6e-4 in
+s2_unb2_sw2's corner departure: three impacts each); where it is not (kappa = 0.023 with the
+vessel turned ~19 deg in the corner under a 5.6 m/s onshore wind from 130 deg: tens of impacts,
+the solver's accumulation detector ends the run ZENO) the model takes the limit at once:
 
     at an arrival at wall i that becomes sliding, every sliding wall k that the projection
     releases is held too (mode 2, w_k = 0 by the joint plastic impulse) if
@@ -32,13 +32,14 @@ accumulation detector ends the run ZENO) the model takes the limit at once:
 
 The joint projection dissipates kinetic energy (the M-orthogonal projection onto
 ``{w_i = w_k = 0}``; booked on wall i), and is the limit of the alternating single-wall
-projections. Physically: a vessel pushed into a corner comes to rest against both walls, as a
-bouncing ball comes to rest, instead of rattling between them ever faster. The threshold is
+projections (von Neumann's theorem; the short flows between the impacts aside). Physically: a
+vessel pushed into a corner comes to rest against both walls, as a bouncing ball comes to rest,
+instead of rattling between them ever faster. The threshold is
 assumed, because below it (a round contracts the speeds more than 1000-fold) the plain
 sequence ends within a few impacts and the thesis scenarios' metrics are those of the plain
-model (``tests/docking/test_regression_metrics.py``): applying the rule at any kappa moves them
-(s1_unb1_noreset's slide distance by 1.6e-5 relative, s2_unb2_sw2's, whose corner exchange
-happens at the instant of departure, by 4 %).
+model (``tests/docking/test_regression_metrics.py``); variants of the rule without the threshold
+moved them (s1_unb1_noreset's slide distance by 1.6e-5 relative; s2_unb2_sw2's, whose corner
+exchange happens at the instant of departure, by 4 %).
 """
 
 from __future__ import annotations
