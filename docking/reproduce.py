@@ -496,7 +496,9 @@ What differs from the thesis's simulator, and why the numbers are not the thesis
 * **Signs.** The wind feed-forward (4.9) is implemented with the physically right sign
   (docs/thesis-notes.md, A11); the DP yaw channel stays active at the quay and in UNB2 (A10).
 * **Quay.** The thesis's step force (2.8)-(2.10), with its Filippov sliding made explicit
-  (docking/quay.py), so a vessel dragged along the quay is a failure with a cause, not a crash.
+  (docking/quay.py), so a vessel dragged along the quay is a failure with a cause, not a crash;
+  a vessel pushed into the corner rests on both walls where the alternating impacts would
+  otherwise accumulate (docking/contact/step.py, corner rule; it does not act in the thesis cases).
 
 ## Claims
 
