@@ -14,6 +14,9 @@ berthed                passes once the berthed phase was reached and a wall was 
 max_impact_speed,      at departure (both look only at the quay phase); their value is read by
 max_bounce             ``evaluate`` from the run itself, so the rule treats them as "decided"
 departed               passes at departure; never fails before ``t_end``
+aborted                fails at the jump into the controller's ``aborted`` phase (the thesis
+                       supervisor's safe abort: ``evaluate`` then reports ``aborted`` whatever
+                       follows); passes only at ``t_end``
 clear_within           passes at the first sample after departure clear of every wall by
                        ``unberthing.switch_distance``; fails at the first sample later than
                        ``departure + criteria.clear_within`` that is not (the crossing, if any,
@@ -41,7 +44,7 @@ from __future__ import annotations
 __all__ = ["CRITERIA", "settled_stop"]
 
 #: The criteria of docking.metrics.evaluate, in its order.
-CRITERIA = ("termination", "berthed", "max_impact_speed", "max_bounce", "departed", "clear_within",
+CRITERIA = ("termination", "berthed", "max_impact_speed", "max_bounce", "departed", "aborted", "clear_within",
             "no_recontact", "max_final_error")
 
 
@@ -78,6 +81,7 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
     if "departed" not in phases or "berthed" not in phases or spec is None or spec.mode_state is None:
         return None
     k_berth, k_dep = phases["berthed"], phases["departed"]
+    k_abort = phases.get("aborted")
     phys = loop.physical
     crit = phys["criteria"]
     d_sw = float(phys["unberthing"]["switch_distance"])
@@ -92,7 +96,7 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
 
     seen = {} if keep_contacts else None
     st = {"berthed": False, "touched": False, "t_dep": None, "clear": None, "away": [False] * nw,
-          "recontact": False}
+          "recontact": False, "aborted": False}
 
     def decided(name):
         """'pass', 'fail', or None (undecided); pre-departure criteria count as 'pass' once decided."""
@@ -102,6 +106,8 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
             return "pass" if st["berthed"] and st["touched"] else None
         if name in ("max_impact_speed", "max_bounce", "departed"):
             return "pass" if st["t_dep"] is not None else None
+        if name == "aborted":
+            return "fail" if st["aborted"] else None
         if name == "clear_within":
             return st["clear"]
         if name == "no_recontact":
@@ -118,6 +124,8 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
             st["berthed"] = True
         if st["t_dep"] is None and mode >= k_dep:
             st["t_dep"] = t
+        if k_abort is not None and mode == k_abort:
+            st["aborted"] = True
         t_dep = st["t_dep"]
         if st["touched"] and t_dep is None:
             return False            # at the quay: nothing is decided before departure

@@ -212,3 +212,18 @@ def test_a_rule_deciding_inside_the_departure_prefix_sends_the_run_back_to_the_f
     assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion)
     n = len(lev.solution.t)
     assert np.array_equal(lev.solution.t, full.solution.t[:n]) and np.array_equal(lev.solution.x, full.solution.x[:n])
+
+
+def test_an_aborted_unberthing_stops_at_the_abort():
+    # UNB2:SW1 in onshore wind from 270 deg at 5 m/s aborts after the departure: the verdict is
+    # "aborted" whatever follows (metrics.evaluate), so the settled run ends at the abort jump
+    judged = OPERATIONS["unberthing"].judged
+    (ov,) = _method_runs({"wind.speed": 5.0, "wind.direction_from": 270.0}, ("UNB2:SW1",))
+    full = docking.run(BASE, ov)
+    lev = fast.run(BASE, ov, judged=judged)
+    assert full.failed_criterion == lev.failed_criterion == "aborted" and not lev.success
+    assert str(lev.solution.termination) == "STOPPED"
+    assert lev.solution.t_final == full.metrics["abort_time"] == lev.metrics["abort_time"]
+    assert lev.metrics["abort_cause"] == full.metrics["abort_cause"]
+    n = len(lev.solution.t)
+    assert n < len(full.solution.t) and np.array_equal(lev.solution.x, full.solution.x[:n])
