@@ -77,10 +77,9 @@ DEPARTURE_KEYS = ("unberthing.",)
 
 _CACHE = OrderedDict()
 _DEP_CACHE = OrderedDict()
-#: Counters of this process: runs branched, full, prefixes simulated, branched runs redone in full
-#: (none since branched runs are the full runs), departure prefixes simulated, runs continued from
-#: one (for benchmarks).
-STATS = {"branched": 0, "full": 0, "prefixes": 0, "refull": 0, "departures": 0, "from_departure": 0}
+#: Counters of this process (for benchmarks and tests): runs branched, full, prefixes simulated,
+#: departure prefixes simulated, runs continued from one.
+STATS = {"branched": 0, "full": 0, "prefixes": 0, "departures": 0, "from_departure": 0}
 
 
 def run_json(scenario_name, overrides=None, *, judged=None, settle=True, share_prefix=True):
