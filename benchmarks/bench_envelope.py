@@ -32,6 +32,8 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from docking.envelope import envelope  # noqa: E402
@@ -62,6 +64,8 @@ def main(argv=None):
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--figure", action="store_true", help="part 3: the README figure's whole envelope (~600 runs)")
     ap.add_argument("--figure-baseline", action="store_true", help="part 3 also with the levers off (baseline)")
+    ap.add_argument("--figure-step", type=float, default=10.0,
+                    help="part 3: direction step, deg (10: the figure, 539 runs; 5: 72 directions, ~1,085 runs)")
     a = ap.parse_args(argv)
     print(f"CPUs available: {len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()}")
 
@@ -101,16 +105,22 @@ FIGURE = dict(base=BASE, directions_deg=[float(d) for d in range(0, 360, 10)],
 
 def figure(a):
     """Part 3: the README figure's whole envelope, levers on (and off with --figure-baseline)."""
-    print(f"\n3) the README figure's envelope (5 methods x 36 directions, unberthing, tol 0.1 m/s, "
+    if not (0.0 < a.figure_step <= 360.0):
+        raise SystemExit(f"bench_envelope: --figure-step must be in (0, 360] deg, got {a.figure_step:g}")
+    nd = int(round(360.0 / a.figure_step))
+    print(f"\n3) the README figure's envelope (5 methods x {nd} directions, unberthing, tol 0.1 m/s, "
           f"{a.workers} local workers)")
     print(f"{'levers':30s} {'runs':>5s} {'rounds':>6s} {'wall s':>7s} {'runs/s':>7s} {'CPU-s/run':>9s} "
           f"{'1,000 runs':>10s} {'x base':>7s}")
     rows = [("both (default)", dict(settle=True, share_prefix=True))]
     if a.figure_baseline:
         rows.insert(0, ("off (full runs, baseline)", dict(settle=False, share_prefix=False)))
+    kw = dict(FIGURE)
+    if a.figure_step != 10.0:
+        kw["directions_deg"] = [float(d) for d in np.arange(0.0, 360.0, a.figure_step)]
     base = None
     for name, lev in rows:
-        res, wall, cpu, _ = _timed_cpu(**FIGURE, workers=a.workers, **lev)
+        res, wall, cpu, _ = _timed_cpu(**kw, workers=a.workers, **lev)
         n = res.runs_total
         base = base or wall
         print(f"{name:30s} {n:5d} {res.rounds:6d} {wall:7.1f} {n / wall:7.2f} {cpu / max(n, 1):9.3f} "
