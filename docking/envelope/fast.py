@@ -117,9 +117,34 @@ def _solve_kw(loop):
     return dict(rtol=sim["rtol"], atol=sim["atol"], max_step=sim["max_step"], method=sim["method"])
 
 
-def _family(scenario_name, overrides):
-    rest = {k: v for k, v in overrides.items() if k not in WIND_KEYS}
+def _key(scenario_name, overrides, drop):
+    """A family's key: the scenario and its overrides but those for which ``drop(key)`` is true."""
+    rest = {k: v for k, v in overrides.items() if not drop(k)}
     return json.dumps([str(scenario_name), sorted((k, repr(v)) for k, v in rest.items())])
+
+
+def _family(scenario_name, overrides):
+    """Runs that share the first level: every override but the wind keys."""
+    return _key(scenario_name, overrides, lambda k: k in WIND_KEYS)
+
+
+def _cached(cache, key, size, counter, make):
+    """``cache[key]``, made by ``make()`` (and counted in ``STATS[counter]``) if missing; the
+    cache keeps the ``size`` most recently used entries."""
+    hit = cache.get(key)
+    if hit is not None:
+        cache.move_to_end(key)
+        return hit
+    hit = cache[key] = make()
+    STATS[counter] += 1
+    while len(cache) > size:
+        cache.popitem(last=False)
+    return hit
+
+
+def _near_jump_set(loop, sol):
+    """The end of ``sol`` is in or within :data:`BOUNDARY_MARGIN` of ``loop``'s jump set."""
+    return float(loop.system.jump_set.guard()(sol.x_final, sol.t_final, sol.j_final)) <= BOUNDARY_MARGIN
 
 
 class _Prefix(tuple):
@@ -155,11 +180,11 @@ def _at_or_after(t_b):
     return lambda x, t, j: t >= t_b
 
 
-def _branch_time(t_event, loop):
+def _branch_time(t_event, sim):
     """Where a prefix that must end ``BRANCH_BEFORE`` before ``t_event`` starts looking for its end:
-    its last step (at most ``sim.max_step`` long) then ends, and every trial step before it stays,
-    before ``t_event - BRANCH_BEFORE``."""
-    return float(t_event) - BRANCH_BEFORE - float(loop.physical["sim"]["max_step"])
+    its last step (at most ``sim.max_step`` long, ``sim`` the scenario's table) then ends, and every
+    trial step before it stays, before ``t_event - BRANCH_BEFORE``."""
+    return float(t_event) - BRANCH_BEFORE - float(sim["max_step"])
 
 
 def _ended_between(sol, t_lo, t_hi):
@@ -171,23 +196,15 @@ def _prefix(scenario_name, overrides, cfg, t_b):
     import hybrid
 
     from .. import closed_loop
-    key = (_family(scenario_name, overrides), float(t_b))
-    hit = _CACHE.get(key)
-    if hit is not None:
-        _CACHE.move_to_end(key)
-        return hit
-    loop = closed_loop.build(cfg)
-    # the first accepted step end (or jump) at or after t_b: a natural end of the full run's step,
-    # so that the continuation (which carries the solver's next step size) repeats the full run bit
-    # for bit (a prefix solved *to* t_b would clip its last step there)
-    sol = hybrid.solve(loop.system, loop.x0, (0.0, float(cfg["sim"]["t_end"])), 100_000, stop=_at_or_after(t_b),
-                       **_solve_kw(loop))
-    hit = _Prefix(loop, sol)
-    _CACHE[key] = hit
-    STATS["prefixes"] += 1
-    while len(_CACHE) > PREFIX_CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return hit
+    def make():
+        loop = closed_loop.build(cfg)
+        # the first accepted step end (or jump) at or after t_b: a natural end of the full run's
+        # step, so that the continuation (which carries the solver's next step size) repeats the
+        # full run bit for bit (a prefix solved *to* t_b would clip its last step there)
+        sol = hybrid.solve(loop.system, loop.x0, (0.0, float(cfg["sim"]["t_end"])), 100_000,
+                           stop=_at_or_after(t_b), **_solve_kw(loop))
+        return _Prefix(loop, sol)
+    return _cached(_CACHE, (_family(scenario_name, overrides), float(t_b)), PREFIX_CACHE_SIZE, "prefixes", make)
 
 
 def _check_indices(sol):
@@ -325,9 +342,8 @@ def _feed(rule, sol):
 
 
 def _departure_family(scenario_name, overrides):
-    """The key of the runs that share a departure prefix: every override but the departure keys."""
-    rest = {k: v for k, v in overrides.items() if not k.startswith(DEPARTURE_KEYS)}
-    return json.dumps([str(scenario_name), sorted((k, repr(v)) for k, v in rest.items())])
+    """Runs that share a departure prefix: every override but the departure keys (wind included)."""
+    return _key(scenario_name, overrides, lambda k: k.startswith(DEPARTURE_KEYS))
 
 
 def _departure_time(loop, pre):
@@ -341,7 +357,7 @@ def _departure_time(loop, pre):
             or spec.make_plant is not None or "berthed" not in loop.phases:
         return None
     x = pre.x_final
-    if int(round(float(x[loop.index(f"{loop.ctrl_name}.{spec.mode_state}")]))) != loop.phases["berthed"]:
+    if int(loop.mode_of(x)[0]) != loop.phases["berthed"]:
         return None
     if ctrl.departure_time is not None:
         return float(ctrl.departure_time)
@@ -355,29 +371,23 @@ def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
     t_dep = _departure_time(loop, pre)
     if t_dep is None:
         return None
-    t_b = _branch_time(t_dep, loop)
+    t_b = _branch_time(t_dep, loop.physical["sim"])
     if not (pre.t_final < t_b and t_dep < t_end):
         return None
-    key = (_departure_family(scenario_name, overrides), float(t_b))
-    got = _DEP_CACHE.get(key)
-    if got is None:
+
+    def make():
         mid = hybrid.solve(loop.system, pre, t_end, 100_000 - int(pre.j_final), check=False, stop=_at_or_after(t_b),
                            **_solve_kw(loop))
-        got = (loop, mid, _values_at(loop.system, mid, _check_indices(mid)))
-        _DEP_CACHE[key] = got
-        STATS["departures"] += 1
-        while len(_DEP_CACHE) > DEPARTURE_CACHE_SIZE:
-            _DEP_CACHE.popitem(last=False)
-    else:
-        _DEP_CACHE.move_to_end(key)
-    loop_m, mid, ref = got
+        return loop, mid, _values_at(loop.system, mid, _check_indices(mid))
+    loop_m, mid, ref = _cached(_DEP_CACHE, (_departure_family(scenario_name, overrides), float(t_b)),
+                               DEPARTURE_CACHE_SIZE, "departures", make)
     if not _ended_between(mid, t_b, t_dep - BRANCH_BEFORE):
         return None
     # still berthed at its end (no abort or early departure under this wind), and not at a boundary
     t_dep_end = _departure_time(loop, mid)
     if t_dep_end is None or abs(t_dep_end - t_dep) > 1e-6:
         return None
-    if float(loop.system.jump_set.guard()(mid.x_final, mid.t_final, mid.j_final)) <= BOUNDARY_MARGIN:
+    if _near_jump_set(loop, mid):
         return None
     if loop_m is not loop and not _same_before(loop_m, loop, mid, ref):
         return None
@@ -397,7 +407,7 @@ def _branched(scenario_name, overrides, stop_when):
     if not (0.0 < onset < float(sim["t_end"])):
         return None
     t0 = time.perf_counter()
-    t_b = onset - BRANCH_BEFORE - float(sim["max_step"])
+    t_b = _branch_time(onset, sim)
     if t_b <= 0.0:
         return None
     hit = _prefix(scenario_name, overrides, cfg, t_b)
@@ -415,7 +425,7 @@ def _branched(scenario_name, overrides, stop_when):
         return None
     # a prefix ending in or near the jump set (a timer of the controller expiring at the onset)
     # would make the continuation decide at a boundary the full run crosses inside a step: full run
-    if float(loop.system.jump_set.guard()(pre.x_final, pre.t_final, pre.j_final)) <= BOUNDARY_MARGIN:
+    if _near_jump_set(loop, pre):
         return None
     kw = _solve_kw(loop)
     rule = None

@@ -153,12 +153,12 @@ def test_departure_prefix_refused_where_the_quay_phase_differs():
     runs = _method_runs({"wind.speed": 3.0, "wind.direction_from": 120.0}, ("UNB1:0.5", "UNB2:SW1"))
     cfg = scenario.load(BASE, runs[0])
     loop = closed_loop.build(cfg)
-    hit = fast._prefix(BASE, runs[0], cfg, fast._branch_time(cfg["wind"]["onset"], loop))
+    hit = fast._prefix(BASE, runs[0], cfg, fast._branch_time(cfg["wind"]["onset"], cfg["sim"]))
     fast._DEP_CACHE.clear()
     mid = fast._departure_prefix(BASE, runs[0], hit, loop, 400.0)
     t_dep = docking.run(BASE, runs[0]).metrics["unberthing_start"]
     # it ends at a step end at least max_step + BRANCH_BEFORE before the departure, at most BRANCH_BEFORE
-    assert mid is not None and fast._branch_time(t_dep, loop) <= mid.t_final <= t_dep - fast.BRANCH_BEFORE
+    assert mid is not None and fast._branch_time(t_dep, cfg["sim"]) <= mid.t_final <= t_dep - fast.BRANCH_BEFORE
     other = closed_loop.build(scenario.load(BASE, runs[1]))
     assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is mid        # the same quay phase
     other.controller.hold = False       # holds differently at the quay: must not continue from it
