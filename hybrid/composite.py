@@ -782,16 +782,18 @@ class CompositeSystem(HybridSystem):
         fn, how, _ = self._guard_info[(k, which)]
         return float(fn(xk) if how == 1 else fn(xk, uk) if how == 2 else fn(xk, uk, t))
 
-    def _jumpers(self, x, t, j, tol):
+    def _jumpers(self, x, t, j, tol, keep=False):
         """``(inputs, jumpers)`` at ``x``: every subsystem's input and the subsystems that jump (in
         their own D within ``tol``; if none is, those nearest to it). :meth:`_jump` and
-        :meth:`jump_label` share it, and the last answer is kept, so the solver's label of a jump
-        does not evaluate the inputs and guards a second time: :meth:`_jump` keeps its answer and
-        the next :meth:`jump_label` call takes it (only if at the same ``x, t, j, tol``)."""
+        :meth:`jump_label` share it, so the solver's label of a jump does not evaluate the inputs
+        and guards a second time: :meth:`_jump` keeps its answer (``keep``) and the next call takes
+        it (only if at the same ``x, t, j, tol``)."""
         x = np.asarray(x, dtype=float)
         key = (x.tobytes(), float(t), int(j), float(tol))
         memo, self._jumpers_memo = self._jumpers_memo, None
         if memo is not None and memo[0] == key:
+            if keep:
+                self._jumpers_memo = memo
             return memo[1]
         subs = self.subsystems
         us = self._all_inputs_fn(x, t, j)
@@ -801,13 +803,13 @@ class CompositeSystem(HybridSystem):
         if not jumpers and values:
             vmin = min(values)
             jumpers = [k for k, v in zip(self._d_parts, values) if v <= vmin + tol]
+        if keep:
+            self._jumpers_memo = (key, (us, jumpers))
         return us, jumpers
 
     def _jump(self, x, t, j):
         subs = self.subsystems
-        us, jumpers = self._jumpers(x, t, j, self.jump_tol)
-        xa = np.asarray(x, dtype=float)
-        self._jumpers_memo = ((xa.tobytes(), float(t), int(j), self.jump_tol), (us, jumpers))
+        us, jumpers = self._jumpers(x, t, j, self.jump_tol, keep=True)
         out = np.array(x, dtype=float)
         for k in jumpers:
             s, sl, c = subs[k], self._slices[k], self._counters[k]
