@@ -94,16 +94,49 @@ def _terminate_workers(pool):
             pass
 
 
-def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, claim=None):
-    """A process pool fed a window of 2 x workers tasks; a dead worker process costs its
+def _execute_group(items, run_fn, base):
+    """Run the points ``items`` one after the other in this process (a group of :func:`_run_local`)."""
+    return [_execute(t, run_fn, base) for t in items]
+
+
+#: Most runs one group of :func:`_run_local` may hold: a bigger group is cut into parts of this size
+#: (so that no worker is left with a long tail while the others idle).
+MAX_GROUP = 16
+
+
+def _groups(items, group):
+    """``items`` ([(key, task)]) as a list of groups (lists), each the items of one ``group(task)``
+    value in first-seen order (at most :data:`MAX_GROUP` each); items whose value is None, or all
+    items without ``group``, stand alone."""
+    if group is None:
+        return [[it] for it in items]
+    out, where = [], {}
+    for it in items:
+        g = group(it[1])
+        if g is None:
+            out.append([it])
+            continue
+        i = where.get(g)
+        if i is None or len(out[i]) >= MAX_GROUP:
+            where[g] = i = len(out)
+            out.append([])
+        out[i].append(it)
+    return out
+
+
+def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, claim=None, group=None):
+    """A process pool fed a window of 2 x workers jobs; a dead worker process costs its
     in-flight tasks one attempt each (recorded as errors after _MAX_WORKER_DEATHS).
     With ``executor`` (see :func:`local_pool`) that pool is used and left running, until it breaks.
     ``claim(batch) -> items``: called on each batch before it is submitted; only the items it
-    returns are run (the store's claims: another writer may be computing the others)."""
+    returns are run (the store's claims: another writer may be computing the others).
+    ``group(task) -> hashable or None``: tasks of one value are one job, run one after the other by
+    one worker (:func:`_groups`), so that what a worker keeps between runs (the envelope's shared
+    prefixes) serves all of them; their records arrive together when the job ends."""
     if executor is not None and getattr(executor, "_broken", False):
         executor = None                       # a shared pool that lost a worker earlier: start afresh
-    pending = deque(todo)
-    ready = deque()                           # claimed by this writer, not yet submitted
+    pending = deque(_groups(todo, group))
+    ready = deque()                           # groups claimed by this writer, not yet submitted
     deaths = Counter()
     window = 2 * (executor._max_workers if executor is not None else workers)
     while pending or ready:
@@ -120,42 +153,60 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                 while (pending or ready) and len(inflight) < window:
                     if not ready:           # claim a window's worth at once: one transaction, not one per run
                         batch = [pending.popleft() for _ in range(min(len(pending), window))]
-                        ready.extend(claim(batch) if claim is not None else batch)
+                        if claim is not None:
+                            mine = {k for k, _ in claim([it for g in batch for it in g])}
+                            batch = [[it for it in g if it[0] in mine] for g in batch]
+                        ready.extend(g for g in batch if g)
                         continue
-                    k, t = ready.popleft()
-                    inflight[pool.submit(_execute, t, run_fn, base)] = (k, t)
+                    g = ready.popleft()
+                    try:
+                        inflight[pool.submit(_execute_group, [t for _, t in g], run_fn, base)] = g
+                    except BrokenProcessPool:       # a worker died since the last wait: not run, no death
+                        ready.appendleft(g)
+                        broken = True
+                        break
+                if broken:
+                    break
                 if not inflight:
                     break
                 done, _ = cf.wait(inflight, return_when=cf.FIRST_COMPLETED)
                 for fut in done:
-                    k, t = inflight[fut]
+                    g = inflight[fut]
                     try:
-                        rec = fut.result()
+                        recs = fut.result()
                     except BrokenProcessPool:
                         broken = True
                         continue
                     except cf.CancelledError:              # pragma: no cover
                         continue
                     except Exception as exc:               # e.g. a task that cannot be pickled
-                        rec = _error_record(exc)
+                        recs = [_error_record(exc)] * len(g)
                     del inflight[fut]
-                    handle(k, t, rec)
-            if broken:
-                for fut, (k, t) in list(inflight.items()):
-                    try:
-                        rec = fut.result(timeout=0) if fut.done() else None
-                    except Exception:
-                        rec = None
-                    if rec is not None:
+                    for (k, t), rec in zip(g, recs):
                         handle(k, t, rec)
+            if broken:
+                for fut, g in list(inflight.items()):
+                    try:
+                        recs = fut.result(timeout=0) if fut.done() else None
+                    except Exception:
+                        recs = None
+                    if recs is not None:
+                        for (k, t), rec in zip(g, recs):
+                            handle(k, t, rec)
                         continue
-                    deaths[k] += 1
-                    if deaths[k] >= _MAX_WORKER_DEATHS:
-                        handle(k, t, _error_record(RuntimeError(
-                            f"a worker process died {deaths[k]} times while this run was in flight"),
-                            error_type="WorkerDied"))
-                    else:
-                        ready.appendleft((k, t))      # still ours: no new claim needed
+                    again = []
+                    for k, t in g:
+                        deaths[k] += 1
+                        if deaths[k] >= _MAX_WORKER_DEATHS:
+                            handle(k, t, _error_record(RuntimeError(
+                                f"a worker process died {deaths[k]} times while this run was in flight"),
+                                error_type="WorkerDied"))
+                        else:
+                            again.append((k, t))
+                    if again:
+                        # still ours (no new claim needed); alone now, so that one run that kills its
+                        # worker does not take the rest of its group with it again
+                        ready.extendleft([it] for it in reversed(again))
                 inflight.clear()
         except BaseException as exc:
             if not shared:

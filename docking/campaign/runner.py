@@ -66,7 +66,7 @@ def _default_validate(base, overrides):
 
 def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, dask_local=None,
               progress=True, retry_errors=False, campaign=None, validate=None, mp_context="spawn",
-              executor=None):
+              executor=None, group=None):
     """Run a list of override dicts on one base scenario; write each finished run to ``db``.
 
     Parameters
@@ -106,6 +106,14 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
     mp_context : str
         Start method of local worker processes (default ``"spawn"``: safe with threads in
         this process, same on every OS).
+    group : callable, optional
+        ``group(overrides) -> hashable or None``. Local processes only: the points to run with
+        one value (not None) go to one worker as one job, run one after the other (at most
+        :data:`docking.campaign.executors.MAX_GROUP` per job), so that what a run function keeps
+        in its process between runs serves all of them (the envelope groups the methods of one
+        wind point, :func:`docking.envelope.fast.departure_group`). The group's records are
+        written when the whole job ends; an interrupted job's finished runs are not saved.
+        In-process (``workers=0``) and on Dask every point stays its own job.
 
     Returns
     -------
@@ -214,7 +222,7 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
                     raise TypeError(f"run_fn {run_fn!r} cannot be sent to worker processes ({exc}); use a "
                                     "top-level function of an importable module, or workers=0, or Dask") from None
                 n = min(workers or _default_workers(), len(todo))
-                _run_local(todo, run_fn, base, n, mp_context, handle, executor, claim=claim)
+                _run_local(todo, run_fn, base, n, mp_context, handle, executor, claim=claim, group=group)
             if elsewhere:            # a writer that died meanwhile left its claims: take them over
                 again = [(k, points[k]) for k in elsewhere]
                 elsewhere.clear()

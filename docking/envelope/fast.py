@@ -28,7 +28,9 @@ A second level, the *departure prefix*: runs of one wind point that differ only 
 phase under that wind, up to the same kind of step end ``BRANCH_BEFORE + sim.max_step`` before
 the departure, where most of a run's contact events are. The first such run in a worker
 simulates it once (:data:`DEPARTURE_CACHE_SIZE` wind points per process) and each continues from
-its end. The departure is predicted from the thesis supervisor's state at the end of the prefix
+its end. The envelope sends the runs of one departure family to one worker as one job
+(:func:`departure_group`, ``run_tasks(group=)``), so that it is simulated once per wind point,
+not once per worker that meets the wind point. The departure is predicted from the thesis supervisor's state at the end of the prefix
 (``quay_time`` after the berthing switch, or ``departure_time``); only the thesis controller on
 docking's plant takes this level, and the same checks as for the first level decide it (the
 run's closed loop must give the same flow map and guards at the departure prefix's points,
@@ -344,6 +346,12 @@ def _feed(rule, sol):
 def _departure_family(scenario_name, overrides):
     """Runs that share a departure prefix: every override but the departure keys (wind included)."""
     return _key(scenario_name, overrides, lambda k: k.startswith(DEPARTURE_KEYS))
+
+
+def departure_group(scenario_name, overrides):
+    """The group of a run for :func:`docking.campaign.run_tasks` (``group=``): runs that may share a
+    departure prefix (:func:`_departure_family`) are sent to one worker together. A string."""
+    return _departure_family(scenario_name, dict(overrides))
 
 
 def _departure_time(loop, pre):

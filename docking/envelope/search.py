@@ -32,8 +32,8 @@ class _PoolCloser:
 class _Runner:
     """One run_tasks call per round; keeps a Dask client across rounds."""
 
-    def __init__(self, base, db, run_fn, workers, scheduler, dask_local, progress, name):
-        self.base, self.db, self.run_fn, self.workers = base, str(db), run_fn, workers
+    def __init__(self, base, db, run_fn, workers, scheduler, dask_local, progress, name, group=None):
+        self.base, self.db, self.run_fn, self.workers, self.group = base, str(db), run_fn, workers, group
         self.progress, self.name = progress, name          # False, or one bar over the whole search
         self.own = []
         self.scheduler = scheduler
@@ -56,7 +56,7 @@ class _Runner:
             return []
         summ = run_tasks(tasks, self.db, base=self.base, run_fn=self.run_fn, workers=self.workers,
                          scheduler=self.scheduler, progress=self.progress, campaign=self.name,
-                         validate=False, executor=self.pool)
+                         validate=False, executor=self.pool, group=self.group)
         self.executed += summ.done
         self.rounds += 1
         self.keys.update(summ.keys)
@@ -170,7 +170,8 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
         are those of full runs (``tests/docking/test_envelope_levers.py``). False: full runs.
     share_prefix : bool
         With the default run function: runs that differ only in the wind branch from one
-        saved state at the wind onset, simulated once per worker
+        saved state at the wind onset, simulated once per worker, and the methods of one wind
+        point from one saved state before the departure, run by one worker
         (:mod:`docking.envelope.fast`); checked, with a full run as fallback.
     max_runs : int, optional
         Refuse (ConfigError, before any run) an envelope whose upper bound of runs
@@ -254,13 +255,19 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
     # one bar over the whole search; its total is an upper bound (every pair bisected to the full
     # depth, every check run), lowered after each round as brackets close
     bar = _SearchBar(name, len(pairs) * per_point * (2 + depth + check_below)) if progress else None
+    group = None
     if run_fn is None and (settle or share_prefix):
         import functools
 
+        from .fast import departure_group
         from .fast import run_json as fast_run_json
         run_fn = functools.partial(fast_run_json, judged=tuple(op.judged) if settle else None,
                                    settle=bool(settle), share_prefix=bool(share_prefix))
-    runner = _Runner(base, db, run_fn, workers, scheduler, dask_local, bar if bar is not None else False, name)
+        if share_prefix:
+            # the methods of one wind point go to one worker, which simulates their departure prefix once
+            group = functools.partial(departure_group, base)
+    runner = _Runner(base, db, run_fn, workers, scheduler, dask_local, bar if bar is not None else False, name,
+                     group=group)
     rows = {}
     state = {}
     try:

@@ -96,3 +96,11 @@ def busy_run(scenario, overrides):
         for i in range(200):
             x += i * i
     return _result(scenario, overrides)
+
+
+def dying_run(scenario, overrides):
+    """fake_run, except that a point with ``fake.die`` true kills its worker process (``os._exit``)."""
+    _log(overrides)
+    if overrides.get("fake.die"):
+        os._exit(3)
+    return _result(scenario, overrides)

@@ -1,0 +1,92 @@
+"""run_tasks(group=): the points of one group run in one worker, one after the other."""
+
+import json
+from collections import defaultdict
+
+import pytest
+
+from docking.campaign import load_results, run_tasks
+from docking.campaign.executors import MAX_GROUP, _groups
+from tests.docking.campaign_fakes import LOG_ENV, dying_run, fake_run
+
+
+def _pid_log(path):
+    with open(path) as f:
+        return [(int(line.split(" ", 1)[0]), line.split(" ", 1)[1]) for line in f if line.strip()]
+
+
+def test_groups_keep_first_seen_order_cut_long_groups_and_leave_none_alone():
+    items = [(i, {"g": g}) for i, g in enumerate("aabNaNcb")]
+    got = _groups(items, lambda t: None if t["g"] == "N" else t["g"])
+    assert [[k for k, _ in g] for g in got] == [[0, 1, 4], [2, 7], [3], [5], [6]]
+    assert [[k for k, _ in g] for g in _groups(items, None)] == [[i] for i in range(8)]
+    many = [(i, {}) for i in range(2 * MAX_GROUP + 1)]
+    assert [len(g) for g in _groups(many, lambda t: 0)] == [MAX_GROUP, MAX_GROUP, 1]
+
+
+def test_a_group_runs_in_one_worker_and_every_record_is_stored(tmp_path, monkeypatch):
+    log = tmp_path / "calls.log"
+    monkeypatch.setenv(LOG_ENV, str(log))
+    tasks = [{"wind.speed": float(v), "unberthing.method": m} for v in range(6) for m in ("UNB1", "UNB2")]
+    db = tmp_path / "g.db"
+    summ = run_tasks(tasks, db, base="s2_unb2_sw1", run_fn=fake_run, workers=2, progress=False,
+                     group=lambda t: t["wind.speed"])
+    assert summ.done == len(tasks) and summ.errored == 0
+    pids = defaultdict(set)
+    for pid, line in _pid_log(log):
+        pids[line.split('"wind.speed": ')[1].split("}")[0]].add(pid)
+    assert len(pids) == 6 and all(len(p) == 1 for p in pids.values())
+    # the records are those of ungrouped runs
+    db2 = tmp_path / "u.db"
+    run_tasks(tasks, db2, base="s2_unb2_sw1", run_fn=fake_run, workers=2, progress=False)
+    a = {r["key"]: (r["status"], r["result"]["metrics"]) for r in load_results(db, full=True)}
+    b = {r["key"]: (r["status"], r["result"]["metrics"]) for r in load_results(db2, full=True)}
+    assert a == b and len(a) == len(tasks)
+
+
+def test_a_run_that_kills_its_worker_costs_its_group_one_attempt_only(tmp_path, monkeypatch):
+    log = tmp_path / "calls.log"
+    monkeypatch.setenv(LOG_ENV, str(log))
+    tasks = [{"wind.speed": 1.0, "unberthing.method": m, "fake.die": m == "UNB2"} for m in ("UNB1", "UNB2", "X")]
+    db = tmp_path / "d.db"
+    summ = run_tasks(tasks, db, base="s2_unb2_sw1", run_fn=dying_run, workers=1, progress=False,
+                     group=lambda t: t["wind.speed"], validate=False)
+    rows = {r["params"]["unberthing.method"]: r for r in load_results(db, full=True)}
+    assert summ.done == 3
+    assert rows["UNB1"]["status"] == "ok" and rows["X"]["status"] == "ok"
+    assert rows["UNB2"]["status"] == "error" and rows["UNB2"]["error_type"] == "WorkerDied"
+    calls = [json.loads(line)["unberthing.method"] for _, line in _pid_log(log)]
+    # the killer ran 3 times (_MAX_WORKER_DEATHS); its group mates, alone after the first death, are done
+    assert calls.count("UNB2") == 3
+    assert calls.count("UNB1") >= 1 and calls.count("X") >= 1
+
+
+def test_the_envelope_groups_the_methods_of_one_wind_point(tmp_path, monkeypatch):
+    import docking.campaign as campaign
+    from docking.envelope import envelope
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def spy(tasks, db, **kw):
+        seen["tasks"], seen["group"] = list(tasks), kw.get("group")
+        raise Stop
+
+    monkeypatch.setattr(campaign, "run_tasks", spy)
+    with pytest.raises(Stop):
+        envelope("s2_unb1_reset05", [0, 90], "UNB1:0.5,UNB2:SW1:ff", db=tmp_path / "e.db", workers=0,
+                 quasi=False)
+    g, tasks = seen["group"], seen["tasks"]
+    assert g is not None
+    by_wind = defaultdict(set)
+    for t in tasks:
+        by_wind[(t["wind.speed"], t["wind.direction_from"])].add(g(t))
+    # one group per wind point (both methods in it), and different wind points in different groups
+    assert all(len(v) == 1 for v in by_wind.values())
+    assert len({next(iter(v)) for v in by_wind.values()}) == len(by_wind) == 3    # 0 m/s once, 6 m/s twice
+    # a run function of the caller's: no grouping (the default run function's caches are what it is for)
+    with pytest.raises(Stop):
+        envelope("s2_unb1_reset05", [0], "UNB1:0.5", db=tmp_path / "f.db", workers=0, quasi=False, run_fn=fake_run)
+    assert seen["group"] is None
