@@ -38,8 +38,9 @@ Contact models
     and the simulation would chatter. In a corner, an arrival that would
     knock the vessel off a sliding wall at creeping speed holds both walls
     when they are kinetically coupled (:meth:`Quay.corner_coupling` >=
-    ``docking.contact.step.CORNER_COUPLING``): the limit of the alternating
-    plastic impacts, which otherwise accumulate (ZENO).
+    ``quay.corner_hold``, default ``docking.contact.CORNER_COUPLING``): the
+    limit of the alternating plastic impacts, which otherwise accumulate (ZENO);
+    the rigid model has the same rule.
     Penetration after an impact at speed w is bounded by the kinematics
     ``w^2 / (2 a)``, ``a = (F_q - F_push) / m_eff``, ``m_eff = 1/(G . M^-1 G)``
     (:meth:`Quay.step_penetration_bound`); damping only makes it smaller.
@@ -367,6 +368,7 @@ class Quay:
         self.damping = 0.0
         self.curve = None
         self.v_ref = vref
+        self.corner_hold = 1.0          # the impact models' corner rule: off unless the model sets it
         self.hysteresis = HYSTERESIS
         self.contact.configure(self, thrusters, dict(
             step_force=step_force, slide_speed=slide_speed, slide_length=slide_length, restitution=restitution,

@@ -153,6 +153,11 @@ KEYS = (
        "ours (docking/quay.py, docking/contact/hull.py)", choices=_reg("CONTACT_MODELS")),
     _k("quay.restitution", "float", 0.5, "", "rigid: coefficient of restitution e",
        "assumed: 0.5, a rubber-fendered impact", lo=0.0, hi=1.0),
+    _k("quay.corner_hold", "float", 1e-3, "", "step, rigid: the corner rule's threshold, the smallest corner "
+       "coupling kappa (the squared cosine of the angle between the walls' normals in the kinetic metric) at which "
+       "an arrival that would knock the vessel off a held wall at creeping speed holds both walls; 1: off",
+       "assumed: 1e-3 lies between the thesis corners (kappa <= 2.6e-4) and the onshore-wind corner that ended "
+       "ZENO (0.023); docking/contact/__init__.py CORNER_COUPLING", lo=0.0, hi=1.0),
     _k("quay.friction", "float", 0.0, "", "rigid, hull: Coulomb (kinetic) friction coefficient mu along the wall",
        "thesis 5.1.4 (no friction); hull-fender values 0.2-0.3 for rubber on steel, PIANC 2002 4.4", lo=0.0,
        hi=10.0, reason="assumed: fender friction is below 1; 10 leaves room for exaggeration"),

@@ -27,10 +27,20 @@ the plant then skips the model). A new contact model is one file with a subclass
 
 from __future__ import annotations
 
-__all__ = ["ContactModel", "ImpactContact", "CONSTRAINED"]
+import math
+
+__all__ = ["ContactModel", "ImpactContact", "CONSTRAINED", "CORNER_COUPLING"]
 
 #: ``wall_flow`` result of a wall held by a constraint (its multiplier is solved by the quay).
 CONSTRAINED = object()
+
+#: Default of ``quay.corner_hold``: the smallest corner coupling kappa (dimensionless,
+#: :meth:`docking.quay.Quay.corner_coupling`) at which the impact models' corner rule
+#: (:meth:`ImpactContact.rest_in_corner`) holds both walls. Assumed, because below it the
+#: alternating impacts die out within a few (a round contracts the normal speeds more than
+#: 1000-fold) and the thesis scenarios' corners have kappa <= 2.6e-4, while the 130 deg onshore-wind
+#: corner that ended ZENO has 0.023 (docking/contact/step.py).
+CORNER_COUPLING = 1e-3
 
 
 class ContactModel:
@@ -76,11 +86,68 @@ class ContactModel:
 
 class ImpactContact(ContactModel):
     """What the step and rigid models share: free walls wait for an arrival at ``p = 0``; a wall
-    held by a constraint is released when its multiplier turns negative."""
+    held by a constraint is released when its multiplier turns negative; the corner rule
+    (:meth:`rest_in_corner`)."""
 
     def tiny(self, quay):
         """Normal speed below which a located position transition is not checked for direction."""
         raise NotImplementedError
+
+    def hold_limit(self, quay):
+        """Largest multiplier [N] a held wall can give (a wall that would need more gives way)."""
+        return math.inf
+
+    def configure_corner(self, quay, options):
+        """Store ``quay.corner_hold`` (the corner rule's threshold, :data:`CORNER_COUPLING` by default)."""
+        from ..errors import check_range
+        v = options.get("corner_hold")
+        quay.corner_hold = check_range("quay.corner_hold", CORNER_COUPLING if v is None else v, 0.0, 1.0)
+
+    def rest_in_corner(self, quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i):
+        """The corner rule: the limit of alternating plastic impacts on two coupled walls, taken at once.
+
+        ``(nu_p, z2, lam_i)`` is the plastic projection into wall ``i``
+        (:meth:`docking.quay.Quay.project_into`) from the pre-jump ``(nu, z)``. The walls' normals are
+        coupled through the inverse mass matrix: a blow on wall i throws the vessel off a held wall k
+        with ``w_k = -(G_k M^-1 G_i / G_i M^-1 G_i) w_i``, and the frictionless answer, to let k go,
+        starts a sequence of alternating plastic impacts whose normal speeds shrink by the corner
+        coupling kappa (:meth:`docking.quay.Quay.corner_coupling`) per round: a Zeno sequence whose
+        limit is the vessel resting on both walls. Every held wall k that the projection released
+        is held too (the joint plastic impulse, w_i = w_k = 0) if
+
+        * ``|w_k| <= tiny(quay)`` [m/s] after the projection (it would only creep away),
+        * ``kappa_ik >= quay.corner_hold`` (``quay.corner_hold``, default :data:`CORNER_COUPLING`), and
+        * with all of them held, every held wall's multiplier lies in ``[0, hold_limit(quay)]`` [N]
+          (the load pushes the vessel into each wall and no wall gives way).
+
+        Returns the joint projection ``(nu+, z+, lam_i)``, or the given one unchanged. The joint
+        projection is the M-orthogonal projection onto ``{w_i = w_k = 0}``, the limit of the alternating
+        single-wall projections (von Neumann's alternating projections), and dissipates kinetic energy.
+        """
+        import numpy as np
+        cm = self.constrained_mode
+        released = [k for k in range(quay.n_walls)
+                    if k != i and abs(z[4 * k] - cm) < 0.5 and abs(z2[4 * k] - cm) >= 0.5]
+        if not released:
+            return nu_p, z2, lam_i
+        creep = self.tiny(quay)
+        cp, sp = math.cos(eta[2]), math.sin(eta[2])
+        u, v, r = float(nu_p[0]), float(nu_p[1]), float(nu_p[2])
+        for k in released:
+            if abs(quay.geometry(eta[0], eta[1], cp, sp, u, v, r, k)[4]) > creep:
+                return nu_p, z2, lam_i
+            if quay.corner_coupling(eta[2], i, k) < quay.corner_hold:
+                return nu_p, z2, lam_i
+        held = [i] + [k for k in range(quay.n_walls) if k != i and abs(z[4 * k] - cm) < 0.5]
+        nu_all, _ = quay.impulse(eta, nu, held, [0.0] * len(held))
+        z3 = list(z)
+        for k in held:
+            z3[4 * k] = cm
+        lam = quay._evaluate(eta, tuple(np.asarray(nu_all, dtype=float).tolist()), z3, tau_ext)[6]
+        top = self.hold_limit(quay)
+        if all(lam[k] is not None and 0.0 <= lam[k] <= top for k in held):
+            return nu_all, z3, lam[i]
+        return nu_p, z2, lam_i
 
     def arrival(self, quay, kind, i, eta, nu, z, tau_ext, p, w):
         """The model's jump at an arrival (or, step, an exit)."""

@@ -6,6 +6,11 @@ the impact is plastic (``w+ = 0``) and, if the net force pushes into the wall, t
 resting contact (mode 1), left when its multiplier crosses 0: the bounce sequence ends after
 finitely many jumps instead of being Zeno. Friction (coefficient ``friction``) acts along the
 wall in resting contact (see :mod:`docking.quay`).
+
+In a corner the plastic arrival at one wall may throw the vessel off the other, resting one (their
+normals are coupled through M^-1), and the two walls take turns: the corner rule
+(:meth:`docking.contact.ImpactContact.rest_in_corner`, ``quay.corner_hold``) holds both walls at
+once where the coupling is strong enough, as the step model does (docking/contact/step.py).
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ class RigidContact(ImpactContact):
     """Impulse ``w+ = -e w`` at the wall; resting contact (mode 1) below ``rest_speed``."""
 
     name = "rigid"
-    keys = ("restitution", "friction")
+    keys = ("restitution", "friction", "corner_hold")
     description = "rigid impact: restitution e, Coulomb friction mu in resting contact"
     constrained_mode = 1.0
 
@@ -35,6 +40,7 @@ class RigidContact(ImpactContact):
         quay.friction = check_nonnegative("quay.friction", options.get("friction", 0.0))
         s = options.get("friction_speed")
         quay.friction_speed = check_positive("quay.friction_speed", 1e-4 * vref if s is None else s, "m/s")
+        self.configure_corner(quay, options)
 
     def wall_flow(self, quay, i, z, N, E, cp, sp, u, v, r, zdot):
         return None if z[4 * i] < 0.5 else CONSTRAINED
@@ -65,6 +71,7 @@ class RigidContact(ImpactContact):
             z[b + 2] += quay.kinetic_energy(nu) - quay.kinetic_energy(nu_p)
             return tuple(nu_p.tolist()), z
         nu_p, z2, lam_i = quay.project_into(eta, nu, z, tau_ext, i, 1.0)
+        nu_p, z2, lam_i = self.rest_in_corner(quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i)
         z2[b + 2] += quay.kinetic_energy(nu) - quay.kinetic_energy(nu_p)
         if lam_i < 0.0:
             z2[b] = 0.0  # plastic impact, but the net force already pulls it away

@@ -21,12 +21,13 @@ Zeno sequence whose limit is the vessel resting on both walls. Where kappa is ti
 dies out by itself in a few impacts (kappa = 1.3e-5 in s1_unb1_noreset's and 2.6e-4 in
 s2_unb2_sw2's corner departure: three impacts each); where it is not (kappa = 0.023 with the
 vessel turned ~19 deg in the corner under a 5.6 m/s onshore wind from 130 deg: tens of impacts,
-the solver's accumulation detector ends the run ZENO) the model takes the limit at once:
+the solver's accumulation detector ends the run ZENO) the model takes the limit at once
+(:meth:`docking.contact.ImpactContact.rest_in_corner`, shared with the rigid model):
 
     at an arrival at wall i that becomes sliding, every sliding wall k that the projection
     releases is held too (mode 2, w_k = 0 by the joint plastic impulse) if
         |w_k| <= slide_speed [m/s] (it would only creep away),
-        kappa_ik >= CORNER_COUPLING (= 1e-3), and
+        kappa_ik >= quay.corner_hold (default CORNER_COUPLING = 1e-3), and
         with all of them held, every multiplier lies in [0, F_q] [N] (the load pushes the vessel
         into each wall and no wall gives way).
 
@@ -39,7 +40,8 @@ assumed, because below it (a round contracts the speeds more than 1000-fold) the
 sequence ends within a few impacts and the thesis scenarios' metrics are those of the plain
 model (``tests/docking/test_regression_metrics.py``); variants of the rule without the threshold
 moved them (s1_unb1_noreset's slide distance by 1.6e-5 relative; s2_unb2_sw2's, whose corner
-exchange happens at the instant of departure, by 4 %).
+exchange happens at the instant of departure, by 4 %). ``quay.corner_hold = 1`` switches the rule
+off (two distinct walls have kappa < 1).
 """
 
 from __future__ import annotations
@@ -48,22 +50,16 @@ import math
 
 from .. import registry as _registry
 from ..errors import ConfigError, check_nonnegative, check_positive
-from . import CONSTRAINED, ImpactContact
+from . import CONSTRAINED, CORNER_COUPLING, ImpactContact
 
 __all__ = ["StepContact", "STEP", "CORNER_COUPLING"]
-
-#: Smallest corner coupling kappa (dimensionless, module docstring) at which an arrival that would
-#: knock the vessel off a sliding wall at creeping speed holds both walls instead (assumed, because
-#: below it the alternating impacts die out within a few and the thesis scenarios' corners have
-#: kappa <= 2.6e-4; the 130 deg onshore-wind corner that ended ZENO has 0.023).
-CORNER_COUPLING = 1e-3
 
 
 class StepContact(ImpactContact):
     """``-F_q G`` past the wall (mode 1), Filippov sliding on the wall (mode 2)."""
 
     name = "step"
-    keys = ()
+    keys = ("corner_hold",)
     description = "thesis (2.8)-(2.10): constant force F_q = 10 x max thrust past the wall"
     constrained_mode = 2.0
 
@@ -80,6 +76,7 @@ class StepContact(ImpactContact):
         quay.slide_speed = check_nonnegative("quay.slide_speed", 1e-3 * vref if s is None else s, "m/s")
         s = options.get("slide_length")
         quay.slide_length = check_nonnegative("quay.slide_length", 2.5e-3 * L if s is None else s, "m")
+        self.configure_corner(quay, options)
 
     def wall_flow(self, quay, i, z, N, E, cp, sp, u, v, r, zdot):
         mode = z[4 * i]
@@ -109,7 +106,7 @@ class StepContact(ImpactContact):
         if kind == "arrive":
             z[b + 1] = w
         nu_p, z2, lam_i = quay.project_into(eta, nu, z, tau_ext, i, 2.0)
-        nu_p, z2, lam_i = self._rest_in_corner(quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i)
+        nu_p, z2, lam_i = self.rest_in_corner(quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i)
         if 0.0 <= lam_i <= quay.step_force:
             # amplitude of the next bounce: w^2 m_eff / (2 a), a the smaller of the normal decelerations
             # outside (lam_i / m_eff) and inside ((F_q - lam_i) / m_eff)
@@ -121,31 +118,8 @@ class StepContact(ImpactContact):
         z[b] = 1.0 if kind == "arrive" else 0.0
         return nu, z
 
-    def _rest_in_corner(self, quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i):
-        """The corner rule (module docstring): hold every sliding wall that the projection into
-        wall i released creeping (|w_k| <= ``slide_speed``) at a corner coupled with kappa >=
-        :data:`CORNER_COUPLING`, when all multipliers of the walls then held lie in [0, F_q];
-        otherwise the projection ``(nu_p, z2, lam_i)`` unchanged."""
-        cm = self.constrained_mode
-        released = [k for k in range(quay.n_walls)
-                    if k != i and abs(z[4 * k] - cm) < 0.5 and abs(z2[4 * k] - cm) >= 0.5]
-        if not released:
-            return nu_p, z2, lam_i
-        cp, sp = math.cos(eta[2]), math.sin(eta[2])
-        u, v, r = float(nu_p[0]), float(nu_p[1]), float(nu_p[2])
-        for k in released:
-            if abs(quay.geometry(eta[0], eta[1], cp, sp, u, v, r, k)[4]) > quay.slide_speed:
-                return nu_p, z2, lam_i
-            if quay.corner_coupling(eta[2], i, k) < CORNER_COUPLING:
-                return nu_p, z2, lam_i
-        held = [i] + [k for k in range(quay.n_walls) if k != i and abs(z[4 * k] - cm) < 0.5]
-        nu_all, _ = quay.impulse(eta, nu, held, [0.0] * len(held))
-        z3 = list(z)
-        for k in held:
-            z3[4 * k] = cm
-        lam = quay._evaluate(eta, tuple(nu_all.tolist()), z3, tau_ext)[6]
-        if all(lam[k] is not None and 0.0 <= lam[k] <= quay.step_force for k in held):
-            return nu_all, z3, lam[i]
-        return nu_p, z2, lam_i
+    def hold_limit(self, quay):
+        return quay.step_force
+
 
 STEP = _registry.CONTACT_MODELS.register("step", StepContact())

@@ -1,8 +1,9 @@
 """The step model's corner rule (docking/contact/step.py): a vessel pushed into a corner comes to rest
 on both walls instead of ending ZENO in alternating plastic impacts.
 
-Each test also runs with the rule switched off (``CORNER_COUPLING`` above 1, so no corner qualifies)
-and checks that the ZENO ending then comes back: the tests would fail without the rule.
+Each test also runs with the rule switched off (``quay.corner_hold = 1``, so no corner qualifies)
+and checks that the ZENO ending then comes back: the tests would fail without the rule. The rigid
+model has the same rule (docking/contact/__init__.py ``ImpactContact.rest_in_corner``).
 """
 
 import math
@@ -13,6 +14,7 @@ import pytest
 import docking
 import docking.contact.step as step
 import hybrid
+from docking import closed_loop, scenario
 from docking import quay as Q
 from docking import thrusters as T
 from docking import vessel as V
@@ -21,7 +23,7 @@ from docking.envelope.operations import operation_overrides
 
 CS3 = V.preset("cs3")
 TH = T.preset("cs3")
-OFF = 2.0          # a CORNER_COUPLING no corner reaches (kappa <= 1): the plain model
+OFF = 1.0          # a quay.corner_hold no corner of two distinct walls reaches (kappa < 1): the plain model
 
 
 def test_corner_coupling_closed_form():
@@ -39,10 +41,10 @@ def test_corner_coupling_closed_form():
     assert q.corner_coupling(math.pi / 2, 0, 1) < 1e-12
 
 
-def _push_into_corner(psi0, FN=3.0, FE=3.0, t_end=60.0):
+def _push_into_corner(psi0, FN=3.0, FE=3.0, t_end=60.0, model="step", hold=None):
     """The vessel at rest 0.2 m off both walls, heading psi0, under a constant NED load (FN, FE) [N]
-    into the corner."""
-    q = Q.Quay(Q.thesis_corner(), "step", CS3, TH)
+    into the corner (``hold``: ``quay.corner_hold``, None for the default)."""
+    q = Q.Quay(Q.thesis_corner(), model, CS3, TH, **({} if hold is None else {"corner_hold": hold}))
 
     def tau(t, x):
         c, s = math.cos(x[2]), math.sin(x[2])
@@ -53,10 +55,38 @@ def _push_into_corner(psi0, FN=3.0, FE=3.0, t_end=60.0):
     return q, sol
 
 
+def test_corner_hold_is_a_scenario_key_with_its_default_and_range():
+    from docking.contact import CORNER_COUPLING
+    from docking.errors import ConfigError
+    assert step.CORNER_COUPLING == CORNER_COUPLING == 1e-3
+    for model in ("step", "rigid"):
+        loop = closed_loop.build(scenario.load("s2_unb1_reset05", {"quay.model": model}))
+        assert loop.plant.quay.corner_hold == CORNER_COUPLING
+        loop = closed_loop.build(scenario.load("s2_unb1_reset05", {"quay.model": model, "quay.corner_hold": 0.5}))
+        assert loop.plant.quay.corner_hold == 0.5
+    with pytest.raises(ConfigError, match="quay.corner_hold"):
+        scenario.load("s2_unb1_reset05", {"quay.corner_hold": 1.5})
+
+
 @pytest.mark.parametrize("psi0", [0.8, 1.0])
-def test_vessel_pushed_into_a_turned_corner_rests_on_both_walls(psi0, monkeypatch):
+def test_rigid_model_pushed_into_a_turned_corner_rests_on_both_walls(psi0):
+    """The rigid model (restitution 0.5) had the same ZENO in the corner; the shared rule holds it."""
+    q, sol = _push_into_corner(psi0, model="rigid")
+    assert q.corner_coupling(psi0, 0, 1) > q.corner_hold
+    assert sol.termination == hybrid.TerminationCause.T_END, sol.message
+    xf = sol.x[-1]
+    assert xf[6] == 1.0 and xf[10] == 1.0                           # resting contact on both walls
+    assert abs(xf[0] - 3.0) < 1e-6 and abs(xf[1] - 5.0) < 1e-6
+    assert np.hypot(xf[3], xf[4]) < 1e-6
+    assert np.all(sol.x[:, 8] >= -1e-15) and np.all(sol.x[:, 12] >= -1e-15)   # dissipated, never gained
+    _, plain = _push_into_corner(psi0, model="rigid", hold=OFF)
+    assert plain.termination == hybrid.TerminationCause.ZENO
+
+
+@pytest.mark.parametrize("psi0", [0.8, 1.0])
+def test_vessel_pushed_into_a_turned_corner_rests_on_both_walls(psi0):
     q, sol = _push_into_corner(psi0)
-    assert q.corner_coupling(psi0, 0, 1) > step.CORNER_COUPLING    # the rule's regime
+    assert q.corner_coupling(psi0, 0, 1) > q.corner_hold    # the rule's regime
     assert sol.termination == hybrid.TerminationCause.T_END, sol.message
     xf = sol.x[-1]
     assert xf[6] == 2.0 and xf[10] == 2.0                           # resting (sliding mode) on both
@@ -73,36 +103,36 @@ def test_vessel_pushed_into_a_turned_corner_rests_on_both_walls(psi0, monkeypatc
     assert out[0].force > 0 and out[1].force > 0
     assert np.all(sol.x[:, 8] >= -1e-15) and np.all(sol.x[:, 12] >= -1e-15)   # dissipated, never gained
     # without the rule, the same corner rattles into ZENO with one wall held, the other bouncing
-    monkeypatch.setattr(step, "CORNER_COUPLING", OFF)
-    _, plain = _push_into_corner(psi0)
+    _, plain = _push_into_corner(psi0, hold=OFF)
     assert plain.termination == hybrid.TerminationCause.ZENO
     assert sorted(plain.x[-1, [6, 10]].tolist()) == [0.0, 2.0]
 
 
-def test_weakly_coupled_corner_is_left_to_the_plain_model(monkeypatch):
+def test_weakly_coupled_corner_is_left_to_the_plain_model():
     """Heading 3 deg off the thesis berth's 90 deg: kappa = 6e-4 < CORNER_COUPLING, the rule does not
     fire; the run is the plain model's jump for jump, whose own (fast-dying) exchange of impacts ends
     resting on both walls."""
     psi0 = math.pi / 2 - 0.05
     q, sol = _push_into_corner(psi0, t_end=100.0)
-    assert 1e-4 < q.corner_coupling(psi0, 0, 1) < step.CORNER_COUPLING
+    assert 1e-4 < q.corner_coupling(psi0, 0, 1) < q.corner_hold
     assert sol.termination == hybrid.TerminationCause.T_END, sol.message
     assert sol.x[-1, 6] == 2.0 and sol.x[-1, 10] == 2.0
-    monkeypatch.setattr(step, "CORNER_COUPLING", OFF)
-    _, plain = _push_into_corner(psi0, t_end=100.0)
+    _, plain = _push_into_corner(psi0, t_end=100.0, hold=OFF)
     assert np.array_equal(sol.jump_times, plain.jump_times)
     assert np.array_equal(sol.x[-1], plain.x[-1])
 
 
-def _onshore_130(monkeypatch=None):
+def _onshore_130(hold=None):
     base = "s2_unb1_reset05"
     defaults, forced = operation_overrides("unberthing", base)
     ov = {**defaults, **parse_method("UNB1:0.5").overrides, **forced, "wind.speed": 5.625,
           "wind.direction_from": 130.0}
+    if hold is not None:
+        ov["quay.corner_hold"] = hold
     return docking.run(base, ov)
 
 
-def test_onshore_wind_130_deg_held_in_the_corner_then_departs(monkeypatch):
+def test_onshore_wind_130_deg_held_in_the_corner_then_departs():
     """The envelope point (UNB1:0.5, wind 5.625 m/s from 130 deg, onset 180 s) that ended ZENO at
     206.43 s: now the vessel comes to rest on both walls at ~206.4 s, is held there until the
     unberthing starts (233.07 s) and departs, clear at ~251.5 s."""
@@ -119,8 +149,7 @@ def test_onshore_wind_130_deg_held_in_the_corner_then_departs(monkeypatch):
     assert held.any()
     assert np.all(sol.x[held, i0] == 2.0) and np.all(sol.x[held, i1] == 2.0)   # resting on both walls
     # and without the rule: the ZENO of the diagnosis (one wall held, the other bouncing)
-    monkeypatch.setattr(step, "CORNER_COUPLING", OFF)
-    plain = _onshore_130().solution
+    plain = _onshore_130(hold=OFF).solution
     assert plain.termination == hybrid.TerminationCause.ZENO
     assert 206.0 < plain.zeno_time < 207.0
     assert sorted(plain.x[-1, [i0, i1]].tolist()) == [0.0, 2.0]

@@ -165,17 +165,16 @@ def test_departure_prefix_refused_where_the_quay_phase_differs():
     assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is None
 
 
-def test_a_branched_run_that_fails_numerically_is_the_full_run(monkeypatch):
+def test_a_branched_run_that_fails_numerically_is_the_full_run():
     # UNB1:0.5 from 130 deg at 5.625 m/s ends ZENO at the quay (corner contacts accumulate, 206.4 s)
-    # in the step model without its corner rule (docking/contact/step.py; CORNER_COUPLING above 1
+    # in the step model without its corner rule (docking/contact/step.py; quay.corner_hold = 1
     # switches it off): the branched run, kept as it is, ends the same way at the same instant,
     # state for state
-    import docking.contact.step as step
-    monkeypatch.setattr(step, "CORNER_COUPLING", 2.0)
     fast._CACHE.clear()
     fast._DEP_CACHE.clear()
     judged = OPERATIONS["unberthing"].judged
-    (ov,) = _method_runs({"wind.speed": 5.625, "wind.direction_from": 130.0}, ("UNB1:0.5",))
+    (ov,) = _method_runs({"wind.speed": 5.625, "wind.direction_from": 130.0, "quay.corner_hold": 1.0},
+                         ("UNB1:0.5",))
     full = docking.run(BASE, ov)
     before = dict(fast.STATS)
     lev = fast.run(BASE, ov, judged=judged)
