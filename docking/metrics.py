@@ -73,7 +73,13 @@ import numpy as np
 
 from .kinematics import body_to_ned_velocity, wrap_angle
 
-__all__ = ["compute", "evaluate", "wall_label"]
+__all__ = ["CRITERIA", "compute", "evaluate", "wall_label"]
+
+#: The success criteria, in the order :func:`evaluate` checks them (it reports the first that
+#: fails). ``aborted`` fails a run whose unberthing the supervisor aborted (issue 10); it is checked
+#: after ``departed`` and before the criteria of the departure, which an aborted run does not reach.
+CRITERIA = ("termination", "berthed", "max_impact_speed", "max_bounce", "departed", "aborted", "clear_within",
+            "no_recontact", "max_final_error")
 
 
 def wall_label(wall):

@@ -41,11 +41,9 @@ end of the run (``final_pose_error``, ``final_heading_error``, ``max_thrust_util
 
 from __future__ import annotations
 
-__all__ = ["CRITERIA", "settled_stop"]
+from .metrics import CRITERIA
 
-#: The criteria of docking.metrics.evaluate, in its order.
-CRITERIA = ("termination", "berthed", "max_impact_speed", "max_bounce", "departed", "aborted", "clear_within",
-            "no_recontact", "max_final_error")
+__all__ = ["CRITERIA", "settled_stop"]
 
 
 def settled_stop(loop, judged=None, *, keep_contacts=False):

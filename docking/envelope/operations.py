@@ -6,23 +6,23 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import ConfigError
+from ..metrics import CRITERIA
 
 
 #: Design berthing velocity, full scale, good/sheltered conditions (PIANC WG33 2002, Brolsma
 #: curves: 0.10-0.15 m/s); the upper end is the default criterion, Froude-scaled to the model.
 PIANC_BERTHING_SPEED_FULL = 0.15
 
-# Criteria evaluated by docking.metrics.evaluate, in its order (it reports the first failed).
-_ORDER = ("termination", "berthed", "max_impact_speed", "max_bounce", "departed", "clear_within",
-          "no_recontact", "max_final_error")
 
 
 @dataclass(frozen=True)
 class Operation:
     """What success of an operation means, in terms of docking.metrics.evaluate.
 
-    ``judged``: the criteria that count (a run failing any other one succeeded at this
-    operation); ``defaults``: overrides applied first (the user's ``fixed`` overrides win);
+    ``judged``: the criteria that count, among :data:`docking.metrics.CRITERIA` (a run whose
+    first failed criterion is any other one succeeded at this operation: evaluate checks the
+    criteria in order, so every judged one before it passed and the later ones are outside
+    the operation); ``defaults``: overrides applied first (the user's ``fixed`` overrides win);
     ``forced``: overrides applied last (criteria switched off because evaluate checks them
     *before* the judged ones and would hide a judged failure).
     """
@@ -46,14 +46,14 @@ OPERATIONS = {
         "touched, with the wind switched on during the quay phase (wind.onset, thesis: 180 s)",
         forced={"criteria.max_impact_speed": "none"}),
     "unberthing": Operation(
-        "unberthing", ("termination", "berthed", "departed", "clear_within", "no_recontact",
+        "unberthing", ("termination", "berthed", "departed", "aborted", "clear_within", "no_recontact",
                        "max_final_error"),
-        "departed, clear of every wall by unberthing.switch_distance within criteria.clear_within "
-        "seconds, and no re-contact after leaving a wall by criteria.recontact_clearance; the quay "
-        "phase is not judged (criteria.max_bounce off)",
+        "departed and not aborted, clear of every wall by unberthing.switch_distance within "
+        "criteria.clear_within seconds, and no re-contact after leaving a wall by "
+        "criteria.recontact_clearance; the quay phase is not judged (criteria.max_bounce off)",
         forced={"criteria.max_impact_speed": "none", "criteria.max_bounce": "none"}),
     "mission": Operation(
-        "mission", _ORDER, "every criterion of the scenario's [criteria] table, as docking run judges it"),
+        "mission", CRITERIA, "every criterion of the scenario's [criteria] table, as docking run judges it"),
 }
 
 
@@ -94,7 +94,8 @@ def _op_verdict(row, judged):
     if res.get("success"):
         return True, None, None
     crit = res.get("failed_criterion") or row.get("failure") or "unknown"
-    if crit not in judged and crit in _ORDER:
+    if crit not in judged and crit in CRITERIA:
+        # failed after every judged criterion passed (e.g. holding: an abort after the departure)
         return True, None, None
     return False, crit, res.get("failure") or row.get("failure")
 

@@ -226,3 +226,39 @@ def test_an_aborted_unberthing_stops_at_the_abort():
     assert lev.metrics["abort_cause"] == full.metrics["abort_cause"]
     n = len(lev.solution.t)
     assert n < len(full.solution.t) and np.array_equal(lev.solution.x, full.solution.x[:n])
+
+
+def test_criteria_list_is_evaluate_s_order():
+    # one list of the criteria (docking.metrics.CRITERIA), read by the settled stop, the run API's
+    # stop_when check and the envelope's operations: it must be what evaluate reports, in its order
+    import inspect
+    import re
+
+    from docking import metrics, settle
+    from docking.envelope import operations
+    src = inspect.getsource(metrics.evaluate) + inspect.getsource(metrics._final_checks)
+    named = list(dict.fromkeys(re.findall(r'return False, "(\w+)"', src)))
+    assert tuple(named) == metrics.CRITERIA
+    assert settle.CRITERIA is metrics.CRITERIA is operations.CRITERIA
+    for op in OPERATIONS.values():
+        assert set(op.judged) <= set(metrics.CRITERIA)
+        assert list(op.judged) == [c for c in metrics.CRITERIA if c in op.judged]      # in evaluate's order
+
+
+@pytest.mark.parametrize("operation,ok", [("holding", True), ("berthing", True), ("unberthing", False),
+                                          ("mission", False)])
+def test_an_abort_after_departure_fails_only_the_operations_that_judge_it(operation, ok):
+    # s2_unb2_sw2 (thesis) aborts its unberthing: holding and berthing end at departure and succeed,
+    # unberthing and mission fail "aborted"; full and settled runs agree (they did not for holding
+    # while "aborted" counted as a failure for every operation: the settled run stopped at departure)
+    from docking.envelope.operations import _op_verdict
+    base = "s2_unb2_sw2"
+    defaults, forced = operation_overrides(operation, base)
+    judged = OPERATIONS[operation].judged
+    ov = {**defaults, **forced}
+    full = docking.run(base, ov)
+    lev = fast.run(base, ov, judged=judged)
+    if operation != "berthing":                       # berthing blows from t = 0: no abort then
+        assert full.failed_criterion == "aborted"
+    verdicts = [_op_verdict({"status": "ok", "result": r.to_json()}, judged)[:2] for r in (full, lev)]
+    assert verdicts[0] == verdicts[1] == ((True, None) if ok else (False, "aborted"))
