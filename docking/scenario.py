@@ -251,34 +251,43 @@ def scenario_path(name_or_path):
 
 
 def read_toml(path, what="scenario"):
-    """Parse a TOML file given by the user; ConfigError naming the file for anything that is not TOML.
+    """Parse a TOML file given by the user (a scenario or, ``what="campaign"``, a campaign file);
+    ConfigError naming the file, in one line, for anything that is not TOML.
 
-    The file must be UTF-8 text (TOML's encoding); a UTF-16 or Latin-1 file, a binary file, a folder
-    or an unreadable file is refused with one line saying so.
+    The file must be UTF-8 text (TOML's encoding; a leading UTF-8 byte-order mark, as some Windows
+    editors write, is skipped); a missing file, a folder, an unreadable file, a file over 10 MB, a
+    UTF-16 or Latin-1 file, a binary file (NUL bytes) or invalid TOML is refused saying so.
     """
     p = Path(path)
+    name = _cut(str(p), 200)
     try:
         data = p.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(name, "no such file") from None
     except IsADirectoryError:
-        raise ConfigError(_cut(str(p)), f"is a folder, not a {what} file") from None
+        raise ConfigError(name, f"is a folder (a directory), not a {what} file") from None
     except OSError as exc:
-        raise ConfigError(_cut(str(p)), f"cannot read: {exc.strerror or exc}") from None
+        raise ConfigError(name, f"cannot read: {exc.strerror or exc}") from None
     if len(data) > 10_000_000:
-        raise ConfigError(_cut(str(p)), f"is {len(data):,} bytes; a {what} file is at most 10 MB")
+        raise ConfigError(name, f"is {len(data):,} bytes; a {what} file is at most 10 MB")
     if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        raise ConfigError(_cut(str(p)), "is UTF-16 text; TOML files must be UTF-8 (save it as UTF-8)")
+        raise ConfigError(name, "is UTF-16 text; TOML files must be UTF-8 (save it as UTF-8)")
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]                                   # a UTF-8 byte-order mark: harmless
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise ConfigError(_cut(str(p)), f"is not UTF-8 text (binary data, or another encoding such as Latin-1): byte 0x{data[exc.start]:02x} at offset {exc.start}; "
-                                        f"TOML files must be UTF-8") from None
+        raise ConfigError(name, f"is not UTF-8 text (binary data, or another encoding such as Latin-1): "
+                                f"byte 0x{data[exc.start]:02x} at offset {exc.start}; TOML files must be UTF-8"
+                          ) from None
+    if "\x00" in text:
+        raise ConfigError(name, "contains NUL bytes: not a text file")
     try:
-        raw = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(_cut(str(p)), f"is not valid TOML: {_cut(str(exc), 120)}") from None
+        raise ConfigError(name, f"is not valid TOML: {_cut(str(exc), 120)}") from None
     except RecursionError:
-        raise ConfigError(_cut(str(p)), "is not valid TOML: nested too deeply") from None
-    return raw
+        raise ConfigError(name, "is not valid TOML: nested too deeply") from None
 
 
 def load(name_or_path, overrides=None):

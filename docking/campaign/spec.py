@@ -7,7 +7,6 @@ import json
 import math
 import os
 import re
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -577,12 +576,9 @@ class Campaign:
 
         Raises ConfigError naming the file for a missing file, a directory, a file that is not
         UTF-8 text (binary, UTF-16, Latin-1) or not valid TOML."""
+        from ..scenario import read_toml
         p = Path(path)
-        try:
-            data = tomllib.loads(read_toml_text(p))
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(str(p), f"is not valid TOML: {exc}") from None
-        return cls.from_dict(data, source_dir=p.parent, max_runs=max_runs)
+        return cls.from_dict(read_toml(p, "campaign"), source_dir=p.parent, max_runs=max_runs)
 
     def to_toml(self, path=None):
         """The campaign as TOML text; also written to ``path`` if given. ``from_toml`` reads it back equal."""
@@ -596,31 +592,6 @@ class Campaign:
         if path is not None:
             Path(path).write_text(text)
         return text
-
-
-def read_toml_text(path):
-    """The text of a TOML file, or ConfigError naming the file and what is wrong with it."""
-    p = Path(path)
-    try:
-        raw = p.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError(str(p), "no such file") from None
-    except IsADirectoryError:
-        raise ConfigError(str(p), "is a directory, not a campaign file") from None
-    except OSError as exc:
-        raise ConfigError(str(p), f"cannot be read: {exc.strerror or exc}") from None
-    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
-        raise ConfigError(str(p), "is UTF-16 text; TOML files are UTF-8 (save it as UTF-8)")
-    if raw.startswith(b"\xef\xbb\xbf"):
-        raw = raw[3:]                                     # a UTF-8 byte-order mark: harmless
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise ConfigError(str(p), f"is not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start}): "
-                                  "a TOML file must be UTF-8") from None
-    if "\x00" in text:
-        raise ConfigError(str(p), "contains NUL bytes: not a text file")
-    return text
 
 
 def _toml(v):

@@ -80,3 +80,25 @@ def test_toml_file_path(tmp_path):
     bad.write_text("[wind\n")
     with pytest.raises(ConfigError, match="is not valid TOML"):
         scenario.load(str(bad))
+
+
+def test_scenario_and_campaign_files_are_read_by_one_reader(tmp_path):
+    # a scenario file saved with a UTF-8 byte-order mark (Windows editors) reads like one without;
+    # before, only campaign files skipped the mark and a scenario failed "not valid TOML"
+    from docking.campaign import Campaign
+    from docking.scenario import read_toml
+    text = 'name = "bom"\n[wind]\nspeed = 1.5\n'
+    f = tmp_path / "bom.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    assert read_toml(f) == {"name": "bom", "wind": {"speed": 1.5}}
+    assert scenario.load(str(f))["wind"]["speed"] == 1.5
+    for data, needle in [(text.encode() + b"\x00", "NUL"), (text.encode("utf-16"), "UTF-16"),
+                         (b"[wind\n", "not valid TOML")]:
+        f.write_bytes(data)
+        for what, read in (("scenario", lambda: scenario.load(str(f))), ("campaign", lambda: Campaign.from_toml(f))):
+            with pytest.raises(ConfigError, match=needle) as exc:
+                read()
+            assert str(f) in str(exc.value), what
+    (tmp_path / "d.toml").mkdir()
+    with pytest.raises(ConfigError, match="not a campaign file"):
+        Campaign.from_toml(tmp_path / "d.toml")
