@@ -140,7 +140,11 @@ def solver_levers(rep=3, name="s2_unb2_sw1_ff"):
             ("event_scan 0 (no interior scan)", {"event_scan": 0}),
             ("RK23", {"method": "RK23"}),
             ("DOP853", {"method": "DOP853"}),
-            ("thrust states atol 1e-5 N", {"atol": atol_thrust})]
+            ("thrust states atol 1e-5 N", {"atol": atol_thrust}),
+            # what the 1e-6 accuracy target costs: the impact speed (0.021 m/s at 1:30) is limited by
+            # the velocity states' absolute tolerance, so rtol alone does not get there
+            ("rtol 1e-7, atol 1e-9", {"rtol": 1e-7, "atol": 1e-9}),
+            ("rtol 1e-8, atol 1e-10", {"rtol": 1e-8, "atol": 1e-10})]
     print(f"solver settings weighed ({name}, CPU time best of {rep}; deviations from rtol 1e-10)")
     print(f"  {'setting':34s} {'CPU ms':>7s} {'x default':>9s} {'steps':>6s} {'nfev':>6s} {'switch dev':>10s} "
           f"{'worst dev':>10s}  worst metric")
