@@ -77,6 +77,7 @@ _N, _E, _PSI, _U, _V, _R = _PS.N, _PS.E, _PS.psi, _PS.u_b, _PS.v_b, _PS.r_b
 _TX, _TY, _TN, _T = _PS.tau_X, _PS.tau_Y, _PS.tau_N, _PS.t
 _NU = _PS.slice("u_b", "r_b")
 _ETA = _PS.slice("N", "psi")
+_POSE_VEL = _PS.slice("N", "r_b")
 _TAU = _PS.slice("tau_X", "tau_N")
 _Z0 = len(_PS)
 
@@ -132,8 +133,11 @@ class Plant:
         self.shelter_height = float(shelter_height)
         self.current_decay = None if current_decay is None else float(current_decay)
         self._free_fast = quay.rests_when_free
-        self._mode_idx = tuple(4 * i for i in range(quay.n_walls))
+        # plant-state indices of the walls' mode slots
+        self._mode_idx = tuple(_Z0 + 4 * i for i in range(quay.n_walls))
         self._zero_z = (0.0,) * quay.n_z
+        # with every wall free the quay's jump guard needs neither the velocity nor the load
+        self._free_guard_fast = quay.free_guard_pose_only
 
     def initial_state(self, pose, velocity=(0.0, 0.0, 0.0), t0=0.0):
         """Plant state at ``pose`` (N, E, psi: m, m, rad) and body ``velocity``, thrust zero."""
@@ -178,9 +182,10 @@ class Plant:
         return (c * cN + s * cE, -s * cN + c * cE)
 
     def _ext(self, xl):
+        """The body-frame load of everything but the quay (thrust + wind [+ current]) at ``xl``."""
         w = self.wind_body(xl)
         if not self._has_current:
-            return (xl[_TX] + w[0], xl[_TY] + w[1], xl[_TN] + w[2]), w
+            return (xl[_TX] + w[0], xl[_TY] + w[1], xl[_TN] + w[2])
         # the vessel model subtracts D(nu) nu; with a current the damping is D(nu_r) nu_r,
         # nu_r = nu - R^T v_c (Fossen 2021, section 10.3; the rotation of v_c in the body frame
         # at low yaw rate is neglected): add the difference as a load
@@ -189,20 +194,25 @@ class Plant:
         h0 = self._vd.hydro(u, v, r)
         h1 = self._vd.hydro(ur, vr, r)
         return (xl[_TX] + w[0] + h0[0] - h1[0], xl[_TY] + w[1] + h0[1] - h1[1],
-                xl[_TN] + w[2] + h0[2] - h1[2]), w
+                xl[_TN] + w[2] + h0[2] - h1[2])
 
     def flow(self, x, u):
         xl = x if type(x) is list else x.tolist()
         ul = u if type(u) is list else u.tolist()
-        ext, _ = self._ext(xl)
-        z = xl[_Z0:]
+        ext = self._ext(xl)
         psi, uu, vv, rr = xl[_PSI], xl[_U], xl[_V], xl[_R]
-        if self._free_fast and not any(z[k] > 0.5 for k in self._mode_idx):
+        free = self._free_fast
+        if free:
+            for k in self._mode_idx:
+                if xl[k] > 0.5:
+                    free = False
+                    break
+        if free:
             # every wall free and the model at rest when free: no contact force, the contact states rest
             nu_dot = self._vd.accel(uu, vv, rr, ext[0], ext[1], ext[2])
             zdot = self._zero_z
         else:
-            nu_dot, _, zdot = self.quay.flow(xl[_ETA], xl[_NU], z, ext)
+            nu_dot, _, zdot = self.quay.flow(xl[_ETA], xl[_NU], xl[_Z0:], ext)
         c, s = math.cos(psi), math.sin(psi)
         tm, itc = self.tau_max, self._itc
         c0, c1, c2 = ul[0], ul[1], ul[2]
@@ -219,28 +229,33 @@ class Plant:
         """The plant output (:data:`docking.layout.PLANT_OUTPUT` order) as a list."""
         xl = x if type(x) is list else x.tolist()
         w = self.wind_body(xl)
-        cN, cE = self.current_at(xl)
-        return xl[_ETA] + xl[_NU] + [xl[_T], w[0], w[1], w[2], xl[_TX], xl[_TY], xl[_TN], cN, cE]
+        cN, cE = self.current if self.current_decay is None else self.current_at(xl)
+        return xl[_POSE_VEL] + [xl[_T], w[0], w[1], w[2], xl[_TX], xl[_TY], xl[_TN], cN, cE]
 
     def contact_guard(self, x):
         xl = x if type(x) is list else x.tolist()
-        ext, _ = self._ext(xl)
-        return -self.quay.jump_guard(xl[_ETA], xl[_NU], xl[_Z0:], ext)
+        if self._free_guard_fast:
+            for k in self._mode_idx:
+                if xl[k] > 0.5:
+                    break
+            else:                  # every wall free: the guard needs neither the velocity nor the load
+                return -self.quay.free_jump_guard(xl[_ETA], xl[_Z0:])
+        return -self.quay.jump_guard(xl[_ETA], xl[_NU], xl[_Z0:], self._ext(xl))
 
     def jump(self, x, u):
         xl = x if type(x) is list else x.tolist()
-        ext, _ = self._ext(xl)
+        ext = self._ext(xl)
         nu, z = self.quay.jump(xl[_ETA], xl[_NU], xl[_Z0:], ext)
         return np.array(xl[_ETA] + list(nu) + xl[_TX:_Z0] + list(z))
 
     def contact(self, xl):
         """Per-wall contact outputs (:class:`docking.quay.ContactOutput`) at one plant state (list)."""
-        ext, _ = self._ext(xl)
+        ext = self._ext(xl)
         return self.quay.outputs(xl[_ETA], xl[_NU], xl[_Z0:], ext)
 
     def contact_force(self, xl):
         """Contact force (X, Y, N) on the vessel at one plant state, body frame."""
-        ext, _ = self._ext(xl)
+        ext = self._ext(xl)
         return self.quay.contact_force(xl[_ETA], xl[_NU], xl[_Z0:], ext)
 
     def subsystem(self, name="plant"):

@@ -381,6 +381,12 @@ class Quay:
         # precomputed per-wall geometry
         self._geo = tuple((math.cos(w.beta), math.sin(w.beta), w.point[0] * math.cos(w.beta)
                            + w.point[1] * math.sin(w.beta), w.offset[0], w.offset[1]) for w in walls)
+        self._mode_slots = tuple(Z_PER_WALL * i for i in range(self.n_walls))
+        self._face_slots = tuple(Z_PER_WALL * i + 3 for i in range(self.n_walls))
+        self._free_guard = getattr(self.contact, "free_guard", None)
+        #: with every wall free the jump guard depends on the pose and the contact state only
+        #: (the model's ``free_guard``, or only arrivals are due): :meth:`free_jump_guard`
+        self.free_guard_pose_only = self._free_guard is not None or self.rests_when_free
 
     # -- construction helpers --------------------------------------------------------
     @staticmethod
@@ -491,19 +497,20 @@ class Quay:
         if cons:
             # constraint multipliers: d/dt w_i = 0 for i in cons
             ax, ay, an = fx + cx, fy + cy, fn + cn
-            Mi = self._Mi
-            a0 = Mi[0][0] * ax + Mi[0][1] * ay + Mi[0][2] * an
-            a1 = Mi[1][0] * ax + Mi[1][1] * ay + Mi[1][2] * an
-            a2 = Mi[2][0] * ax + Mi[2][1] * ay + Mi[2][2] * an
+            (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = self._Mi
+            a0 = i00 * ax + i01 * ay + i02 * an
+            a1 = i10 * ax + i11 * ay + i12 * an
+            a2 = i20 * ax + i21 * ay + i22 * an
+            kb1, kb2 = self._kb1, self._kb2
             mu = self.friction
             rows = []
             for i in cons:
                 c, s, g3, p, w = self.geometry(N, E, cp, sp, u, v, r, i)
-                xo, yo = self._geo[i][3], self._geo[i][4]
+                _, _, _, xo, yo = self._geo[i]
                 gdot_nu = r * (s * u - c * v) - r * r * (xo * c + yo * s)
                 # Baumgarte stabilisation (Baumgarte 1972): w' = -2 wb w - wb^2 p instead of w' = 0,
                 # so integration error cannot let the constrained vessel drift into the wall
-                b = gdot_nu + c * a0 + s * a1 + g3 * a2 + self._kb1 * w + self._kb2 * p
+                b = gdot_nu + c * a0 + s * a1 + g3 * a2 + kb1 * w + kb2 * p
                 # direction of the constraint load (normal + friction)
                 if mu > 0.0:
                     t3 = xo * c + yo * s
@@ -513,9 +520,9 @@ class Quay:
                 else:
                     vt = sig = 0.0
                     dx, dy, dn = c, s, g3
-                m0 = Mi[0][0] * dx + Mi[0][1] * dy + Mi[0][2] * dn
-                m1 = Mi[1][0] * dx + Mi[1][1] * dy + Mi[1][2] * dn
-                m2 = Mi[2][0] * dx + Mi[2][1] * dy + Mi[2][2] * dn
+                m0 = i00 * dx + i01 * dy + i02 * dn
+                m1 = i10 * dx + i11 * dy + i12 * dn
+                m2 = i20 * dx + i21 * dy + i22 * dn
                 rows.append((i, c, s, g3, b, dx, dy, dn, m0, m1, m2, vt, sig))
             k = len(rows)
             if k == 1:
@@ -575,13 +582,12 @@ class Quay:
         N, E, psi = eta[0], eta[1], eta[2]
         u, v, r = nu[0], nu[1], nu[2]
         cp, sp = math.cos(psi), math.sin(psi)
-        Lr, Fr = self.L_ref, self.F_ref
         self._eta = eta                 # read by models whose guards need the whole pose (hull)
         out = []
         trans = self.contact.transitions
-        for i in range(self.n_walls):
-            c, s, g3, p, w = self.geometry(N, E, cp, sp, u, v, r, i)
-            trans(self, i, z[4 * i], z, p, lam[i], out)
+        geometry = self.geometry
+        for i, k in enumerate(self._mode_slots):
+            trans(self, i, z[k], z, geometry(N, E, cp, sp, u, v, r, i)[3], lam[i], out)
         return out
 
     def guards(self, eta, nu, z, tau_ext):
@@ -594,29 +600,30 @@ class Quay:
 
     def jump_guard(self, eta, nu, z, tau_ext):
         """max of :meth:`guards` values: the jump set is ``{jump_guard >= 0}``."""
-        free = True                               # every wall free
-        for i in range(self.n_walls):
-            if z[4 * i] > 0.5:
-                free = False
-                break
-        free_guard = getattr(self.contact, "free_guard", None)
-        if free_guard is not None and free:
-            return free_guard(self, eta, z)
-        if self.rests_when_free:
-            # fast path, the common case: every wall free, only arrivals can be due
-            if free:
-                N, E, psi = eta[0], eta[1], eta[2]
-                cp, sp = math.cos(psi), math.sin(psi)
-                best = -math.inf
-                for i in range(self.n_walls):
-                    cb, sb, pc, xo, yo = self._geo[i]
-                    p = N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp)
-                    v = (p - z[4 * i + 3]) / self.L_ref - HYSTERESIS
-                    if v > best:
-                        best = v
-                return best
+        if self.free_guard_pose_only:
+            for k in self._mode_slots:
+                if z[k] > 0.5:
+                    break
+            else:                                 # every wall free: the common case
+                return self.free_jump_guard(eta, z)
         lam = self._evaluate(eta, nu, z, tau_ext)[6]
-        return max(t[0] for t in self._transitions(eta, nu, z, lam))
+        return max([t[0] for t in self._transitions(eta, nu, z, lam)])
+
+    def free_jump_guard(self, eta, z):
+        """:meth:`jump_guard` when every wall is free (mode 0), for a quay with
+        :attr:`free_guard_pose_only`: the model's ``free_guard``, or the largest arrival guard."""
+        if self._free_guard is not None:
+            return self._free_guard(self, eta, z)
+        N, E, psi = eta[0], eta[1], eta[2]
+        cp, sp = math.cos(psi), math.sin(psi)
+        Lr = self.L_ref
+        best = -math.inf
+        for (cb, sb, pc, xo, yo), kf in zip(self._geo, self._face_slots):
+            p = N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp)
+            v = (p - z[kf]) / Lr - HYSTERESIS
+            if v > best:
+                best = v
+        return best
 
     def impulse(self, eta, nu, walls, targets):
         """Frictionless impulses along G_k (k in walls) giving normal speeds ``targets``; returns (nu+, Lambda)."""
