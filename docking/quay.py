@@ -580,14 +580,14 @@ class Quay:
     def _transitions(self, eta, nu, z, lam):
         """List of (value, wall, kind) for every transition enabled by the current modes."""
         N, E, psi = eta[0], eta[1], eta[2]
-        u, v, r = nu[0], nu[1], nu[2]
         cp, sp = math.cos(psi), math.sin(psi)
         self._eta = eta                 # read by models whose guards need the whole pose (hull)
         out = []
         trans = self.contact.transitions
-        geometry = self.geometry
-        for i, k in enumerate(self._mode_slots):
-            trans(self, i, z[k], z, geometry(N, E, cp, sp, u, v, r, i)[3], lam[i], out)
+        for i, (cb, sb, pc, xo, yo) in enumerate(self._geo):
+            # the penetration p of geometry()
+            p = N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp)
+            trans(self, i, z[4 * i], z, p, lam[i], out)
         return out
 
     def guards(self, eta, nu, z, tau_ext):
