@@ -382,7 +382,8 @@ class Quay:
         self._geo = tuple((math.cos(w.beta), math.sin(w.beta), w.point[0] * math.cos(w.beta)
                            + w.point[1] * math.sin(w.beta), w.offset[0], w.offset[1]) for w in walls)
         self._mode_slots = tuple(Z_PER_WALL * i for i in range(self.n_walls))
-        self._face_slots = tuple(Z_PER_WALL * i + 3 for i in range(self.n_walls))
+        # the geometry of each wall with the index of its face slot in z
+        self._geo_face = tuple(g + (Z_PER_WALL * i + 3,) for i, g in enumerate(self._geo))
         self._free_guard = getattr(self.contact, "free_guard", None)
         #: with every wall free the jump guard depends on the pose and the contact state only
         #: (the model's ``free_guard``, or only arrivals are due): :meth:`free_jump_guard`
@@ -618,9 +619,9 @@ class Quay:
         cp, sp = math.cos(psi), math.sin(psi)
         Lr = self.L_ref
         best = -math.inf
-        for (cb, sb, pc, xo, yo), kf in zip(self._geo, self._face_slots):
-            p = N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp)
-            v = (p - z[kf]) / Lr - HYSTERESIS
+        for cb, sb, pc, xo, yo, kf in self._geo_face:
+            # (p - face) / L_pp - hysteresis, p the penetration of geometry()
+            v = (N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp) - z[kf]) / Lr - HYSTERESIS
             if v > best:
                 best = v
         return best
