@@ -17,12 +17,16 @@ impulses, the consistent contact set at a corner, reporting) and asks its model,
     the jump of one transition: ``(nu+, z+)``;
 ``stored_energy(quay, mode, p, z_face)``
     energy held by the contact (J), for reports;
+``free_guard(quay, eta, z)`` (optional, e.g. ``hull``)
+    the jump guard when every wall is free, from the pose and the contact state alone;
 
 and the attributes ``name``, ``keys`` (the ``[quay]`` scenario keys it reads),
 ``constrained_mode`` (the mode value of a wall held by a constraint, or None) and
 ``rests_when_free`` (with every wall free there is no contact force and no contact-state motion;
-the plant then skips the model). A new contact model is one file with a subclass and one
-``CONTACT_MODELS.register`` call.
+the plant then skips the model, and only arrivals can be due). With either, the plant's jump
+guard with every wall free needs neither the velocity nor the load
+(:meth:`docking.quay.Quay.free_jump_guard`). A new contact model is one file with a subclass and
+one ``CONTACT_MODELS.register`` call.
 """
 
 from __future__ import annotations
