@@ -11,7 +11,7 @@ Contents
 --------
 DP (2.14)-(2.18), (4.1)
     :class:`DPGains`, :func:`dp_gains` (pole placement), :func:`dp_terms`,
-    :func:`dp_control`, :func:`integrator_derivative`.
+    :func:`dp_terms_flat`, :func:`dp_control`, :func:`integrator_derivative`.
 Berthing and quayside (4.2)-(4.6)
     :class:`BerthingParams`, :func:`bias_ned`, :func:`berthing_force_ned`,
     :func:`berthing_force`, :func:`to_ned`, :func:`to_body`.
@@ -55,6 +55,7 @@ __all__ = [
     "DPGains",
     "dp_gains",
     "dp_terms",
+    "dp_terms_flat",
     "dp_control",
     "integrator_derivative",
     "BerthingParams",
@@ -220,6 +221,8 @@ def dp_terms(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):
     R^T(psi_d); they agree when the heading is tracked). The integral ``z`` is
     the NED error integral (:func:`integrator_derivative`), rotated with psi.
     ``S(r) = [[0, -r, 0], [r, 0, 0], [0, 0, 0]]`` with r = nu[2] the yaw rate.
+    (:func:`dp_terms_flat` is the same on the measurement and the controller states as two
+    flat sequences.)
 
     Parameters
     ----------
@@ -237,26 +240,38 @@ def dp_terms(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):
     -------
     (tau_pid, tau_ff) : two tuples of 3 floats (N, N, N m), body frame
     """
-    psi = eta[2]
+    return dp_terms_flat(gains, (eta[0], eta[1], eta[2], nu[0], nu[1], nu[2]),
+                         (eta_d[0], eta_d[1], eta_d[2], eta_d_dot[0], eta_d_dot[1], eta_d_dot[2],
+                          eta_d_ddot[0], eta_d_ddot[1], eta_d_ddot[2], z[0], z[1], z[2]), feedforward)
+
+
+def dp_terms_flat(gains, y, x, feedforward=True):
+    """:func:`dp_terms` with ``y = (eta, nu, ...)`` and ``x = (eta_d, eta_d', eta_d'', z, ...)`` flat.
+
+    ``y[0:6]`` is the pose and body velocity (the first six controller inputs), ``x[0:12]`` the
+    reference-model states and the integrator (the first twelve controller states, see
+    :mod:`docking.supervisor`); further entries are ignored. The controller's hot path: no
+    slices of its state and input are built for it.
+    """
+    n, e, psi, u, v, r = y[0:6]
+    nd, ed, pd, vn, ve, vdr, an, ae, adr, z0, z1, zr = x[0:12]
     c = math.cos(psi)
     s = math.sin(psi)
-    en = eta[0] - eta_d[0]
-    ee = eta[1] - eta_d[1]
-    ep = wrap_angle(eta[2] - eta_d[2])
+    en = n - nd
+    ee = e - ed
+    ep = wrap_angle(psi - pd)
     # body-frame position error (2.14)
     ex = c * en + s * ee
     ey = -s * en + c * ee
     # desired body velocity and velocity error (2.15)
-    vdx = c * eta_d_dot[0] + s * eta_d_dot[1]
-    vdy = -s * eta_d_dot[0] + c * eta_d_dot[1]
-    vdr = eta_d_dot[2]
-    nx = nu[0] - vdx
-    ny = nu[1] - vdy
-    nr = nu[2] - vdr
+    vdx = c * vn + s * ve
+    vdy = -s * vn + c * ve
+    nx = u - vdx
+    ny = v - vdy
+    nr = r - vdr
     # integral, rotated into the body frame
-    zx = c * z[0] + s * z[1]
-    zy = -s * z[0] + c * z[1]
-    zr = z[2]
+    zx = c * z0 + s * z1
+    zy = -s * z0 + c * z1
     # the products Kp e~, Kd nu~, Ki R^T z, M nu_d', D nu_d written out (the same sums as _mv, in the
     # same order: this is the closed loop's hottest function)
     (p0, p1, p2, p3, p4, p5, p6, p7, p8, d0, d1, d2, d3, d4, d5, d6, d7, d8,
@@ -268,10 +283,8 @@ def dp_terms(gains, eta, nu, eta_d, eta_d_dot, eta_d_ddot, z, feedforward=True):
     if not feedforward:
         return tau_pid, (0.0, 0.0, 0.0)
     # nu_d' = R^T eta_d'' - S(r) R^T eta_d'
-    r = nu[2]
-    adx = c * eta_d_ddot[0] + s * eta_d_ddot[1] + r * vdy
-    ady = -s * eta_d_ddot[0] + c * eta_d_ddot[1] - r * vdx
-    adr = eta_d_ddot[2]
+    adx = c * an + s * ae + r * vdy
+    ady = -s * an + c * ae - r * vdx
     return tau_pid, ((m0 * adx + m1 * ady + m2 * adr) + (q0 * vdx + q1 * vdy + q2 * vdr),
                      (m3 * adx + m4 * ady + m5 * adr) + (q3 * vdx + q4 * vdy + q5 * vdr),
                      (m6 * adx + m7 * ady + m8 * adr) + (q6 * vdx + q7 * vdy + q8 * vdr))
@@ -322,11 +335,19 @@ def prepare_walls(walls):
         if not all(math.isfinite(v) for v in (n0, e0, beta)):
             raise ConfigError(f"quay.walls[{k}]", f"must be finite, got {w!r}")
         out.append((n0, e0, math.cos(beta), math.sin(beta), beta))
-    return tuple(out)
+    return _PreparedWalls(out)
+
+
+class _PreparedWalls(tuple):
+    """The tuple :func:`prepare_walls` returns: marked, so :func:`_walls` passes it on unchecked."""
+
+    __slots__ = ()
 
 
 def _walls(walls):
-    # fast path: already prepared
+    # fast paths: made by prepare_walls, or already in its form
+    if type(walls) is _PreparedWalls:
+        return walls
     if isinstance(walls, tuple) and walls and isinstance(walls[0], tuple) and len(walls[0]) == 5:
         return walls
     return prepare_walls(walls)
@@ -507,11 +528,14 @@ def bias_ned(t_since_berthing, walls, params):
         r = 1.0
     else:
         r = t / params.ramp_time
+    ws = _walls(walls)
     bm = params.b_max
+    if not isinstance(bm, tuple):
+        bm = (bm,) * len(ws)            # one bias for every wall
     fn = 0.0
     fe = 0.0
-    for i, w in enumerate(_walls(walls)):
-        b = r * (bm[i] if isinstance(bm, tuple) else bm)
+    for i, w in enumerate(ws):
+        b = r * bm[i]
         fn += b * w[2]
         fe += b * w[3]
     return (fn, fe, 0.0)

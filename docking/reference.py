@@ -29,7 +29,7 @@ velocity and acceleration used by the model are ``sat(eta_d')`` and
 further out is stopped (conditional integration, so the states cannot wind up
 beyond the limits; they stay within them up to the ODE solver's step error).
 
-The hot path :func:`reference_derivative` works on plain floats with
+The hot path (:func:`reference_rhs`, :func:`reference_derivative`) works on plain floats with
 ``math``; it costs about a microsecond without limits.
 
 Default tuning for Cybership 3 (our proposal; the thesis gives none), see
@@ -148,24 +148,10 @@ def reference_derivative(params, r, eta_d, eta_d_dot, eta_d_ddot):
         ``(eta_d', eta_d'', eta_d''')`` flattened in the state layout order:
         the derivative of ``x[0:9]``.
     """
-    c = params._coef
     x0, x1, x2 = eta_d
     v0, v1, v2 = eta_d_dot
     a0, a1, a2 = eta_d_ddot
-    e0 = r[0] - x0
-    e1 = r[1] - x1
-    e2 = wrap_angle(r[2] - x2)  # shortest angle
-    vm = params.v_max
-    am = params.a_max
-    if vm is None and am is None:
-        return (
-            v0, v1, v2,
-            a0, a1, a2,
-            c[0] * e0 - c[1] * v0 - c[2] * a0,
-            c[3] * e1 - c[4] * v1 - c[5] * a1,
-            c[6] * e2 - c[7] * v2 - c[8] * a2,
-        )
-    return _limited(c, vm, am, (e0, e1, e2), (v0, v1, v2), (a0, a1, a2))
+    return reference_rhs(params, r, (x0, x1, x2, v0, v1, v2, a0, a1, a2))
 
 
 def _limited(c, vm, am, e, v, a):
@@ -196,8 +182,24 @@ def _limited(c, vm, am, e, v, a):
 
 
 def reference_rhs(params, r, x):
-    """Same as :func:`reference_derivative` with the 9 states as one flat sequence ``x``."""
-    return reference_derivative(params, r, x[0:3], x[3:6], x[6:9])
+    """Same as :func:`reference_derivative` with the 9 states as one flat sequence ``x``
+    (``x[0:9]``; further entries, e.g. the rest of a controller's state, are ignored)."""
+    c = params._coef
+    x0, x1, x2, v0, v1, v2, a0, a1, a2 = x[0:9]
+    e0 = r[0] - x0
+    e1 = r[1] - x1
+    e2 = wrap_angle(r[2] - x2)  # shortest angle
+    vm = params.v_max
+    am = params.a_max
+    if vm is None and am is None:
+        return (
+            v0, v1, v2,
+            a0, a1, a2,
+            c[0] * e0 - c[1] * v0 - c[2] * a0,
+            c[3] * e1 - c[4] * v1 - c[5] * a1,
+            c[6] * e2 - c[7] * v2 - c[8] * a2,
+        )
+    return _limited(c, vm, am, (e0, e1, e2), (v0, v1, v2), (a0, a1, a2))
 
 
 def settled_state(pose):

@@ -59,8 +59,8 @@ import numpy as np
 from hybrid.sets import Sublevel
 
 from .kinematics import wrap_angle
-from .controllers import (BerthingParams, WindFeedforwardParams, arrival_guard, berthing_force_ned, dp_terms,
-                          prepare_walls, reset_target, to_body, to_ned, wall_distances, wind_load_estimate)
+from .controllers import (BerthingParams, WindFeedforwardParams, arrival_guard, berthing_force_ned,
+                          dp_terms_flat, prepare_walls, reset_target, to_body, to_ned, wall_distances, wind_load_estimate)
 from .errors import check_choice
 from .layout import Layout
 from .reference import ReferenceParams, reference_rhs, settled_state
@@ -100,6 +100,12 @@ _TAIL = (0.0, 1.0) + (0.0,) * 9
 _I_TB, _I_AQ, _I_HL, _I_TD, _I_DN, _I_DE, _I_AC = (CTRL_LAYOUT.index(n) for n in (
     "t_bias", "at_quay", "hold_lost", "t_dep", "depN", "depE", "abort_cause"))
 _ZERO7 = (0.0,) * 7
+# the flow's states 9.. (integrator, sup, t_mode, memories, bias clock, ...) outside DP:
+# integrator held, time in mode' = 1, the bias clock stopped or running
+_HELD = _ZERO3 + _TAIL + _ZERO7
+_HELD_CLOCK = _ZERO3 + _TAIL + (1.0,) + _ZERO7[1:]
+# in DP (after the integrator's three derivatives)
+_DP_TAIL = _TAIL + _ZERO7
 
 #: Fraction of the thrust limit the produced thrust must reach (with the demand beyond the limit)
 #: for the supervisor to report that it cannot hold at the quay.
@@ -315,7 +321,7 @@ class DockingController:
 
     # -- control law ---------------------------------------------------------------------
     def _dp(self, xl, ul):
-        return dp_terms(self.gains, ul[0:3], ul[3:6], xl[0:3], xl[3:6], xl[6:9], xl[9:12])
+        return dp_terms_flat(self.gains, ul, xl)
 
     def _dp_active(self, sup):
         if sup == 1 or sup == self.abort_mode:
@@ -328,13 +334,13 @@ class DockingController:
 
     def command(self, xl, ul):
         """Commanded generalised force (body frame) and the DP output, both 3-tuples."""
-        pid, ff = self._dp(xl, ul)
+        pid, ff = dp_terms_flat(self.gains, ul, xl)
         dp = (pid[0] + ff[0], pid[1] + ff[1], pid[2] + ff[2])
-        sup = int(round(xl[_I_SUP]))
+        sup = round(xl[_I_SUP])
+        if sup == 2:                       # never DP (the abort mode is 3 or later)
+            return self.quayside_force(xl, ul, dp[2]), dp
         if self._dp_active(sup):
             return dp, dp
-        if sup == 2:
-            return self.quayside_force(xl, ul, dp[2]), dp
         # sup 3 with a method that does not run DP (UNB2: reverse the force held at departure)
         return self.unberthing.force(self, xl, ul, dp), dp
 
@@ -346,18 +352,16 @@ class DockingController:
     def flow(self, x, u):
         xl = x if type(x) is list else x.tolist()
         ul = u if type(u) is list else u.tolist()
-        d = list(reference_rhs(self.reference, xl[_I_R:_I_R + 3], xl))
-        sup = int(round(xl[_I_SUP]))
+        ref = reference_rhs(self.reference, xl[_I_R:_I_R + 3], xl)
+        sup = round(xl[_I_SUP])
+        if sup == 2:
+            if self.bias_clock == "switch" or xl[_I_AQ] > 0.5:
+                return [*ref, *_HELD_CLOCK]         # the bias clock runs
+            return [*ref, *_HELD]
         if self._dp_active(sup):
-            d += (ul[0] - xl[0], ul[1] - xl[1], wrap_angle(ul[2] - xl[2]))
-        else:
-            d += _ZERO3
-        d += _TAIL          # sup' = 0, time in mode' = 1, memories' = 0
-        tail = list(_ZERO7)
-        if sup == 2 and (self.bias_clock == "switch" or xl[_I_AQ] > 0.5):
-            tail[0] = 1.0   # the bias clock runs
-        d += tail
-        return d
+            # integrator' = eta - eta_d; sup' = 0, time in mode' = 1, memories' = 0
+            return [*ref, ul[0] - xl[0], ul[1] - xl[1], wrap_angle(ul[2] - xl[2]), *_DP_TAIL]
+        return [*ref, *_HELD]
 
     # -- supervisor ------------------------------------------------------------------------
     def _guards(self, xl, ul):
@@ -413,11 +417,15 @@ class DockingController:
         xl = x if isinstance(x, list) else x.tolist()
         ul = u if isinstance(u, list) else u.tolist()
         g = self._guards(xl, ul)
-        return min(h for h, _ in g) if g else math.inf
+        if not g:
+            return math.inf
+        if len(g) == 1:
+            return g[0][0]
+        return min(h for h, _ in g)
 
     def jump_set(self):
         """D over (x, u): an event of the current mode is due."""
-        return Sublevel(lambda x, u: self.transition_guard(x, u), name="supervisor")
+        return Sublevel(self.transition_guard, name="supervisor")
 
     def jump(self, x, u):
         xl = x if type(x) is list else x.tolist()
