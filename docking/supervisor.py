@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
 
@@ -100,6 +101,7 @@ _TAIL = (0.0, 1.0) + (0.0,) * 9
 _I_TB, _I_AQ, _I_HL, _I_TD, _I_DN, _I_DE, _I_AC = (CTRL_LAYOUT.index(n) for n in (
     "t_bias", "at_quay", "hold_lost", "t_dep", "depN", "depE", "abort_cause"))
 _ZERO7 = (0.0,) * 7
+_GUARD_VALUE = itemgetter(0)        # of a (h, event) pair of _guards
 # the flow's states 9.. (integrator, sup, t_mode, memories, bias clock, ...) outside DP:
 # integrator held, time in mode' = 1, the bias clock stopped or running
 _HELD = _ZERO3 + _TAIL + _ZERO7
@@ -298,12 +300,12 @@ class DockingController:
         without the components that push onto a wall (those hold the vessel in contact)."""
         if not self.hold:
             return _ZERO3
-        wb = xl[_I_WB:_I_WB + 3]
-        if self.env_load is None and ul[7] == 0.0 and ul[8] == 0.0 and wb[0] == 0.0 and wb[1] == 0.0 \
+        wbn, wbe = xl[_I_WB], xl[_I_WB + 1]
+        if self.env_load is None and ul[7] == 0.0 and ul[8] == 0.0 and wbn == 0.0 and wbe == 0.0 \
                 and self.ff.bias[0] == 0.0 and self.ff.bias[1] == 0.0:
             return _ZERO3               # no load now, none at berthing: nothing to counter
         w = self.env_estimate(ul)
-        cn, ce = -(w[0] - wb[0]), -(w[1] - wb[1])
+        cn, ce = -(w[0] - wbn), -(w[1] - wbe)
         for (_n0, _e0, c, s, _b) in self.walls:
             k = cn * c + ce * s
             if k < 0.0:                 # the load pushes onto this wall: let it
@@ -421,7 +423,7 @@ class DockingController:
             return math.inf
         if len(g) == 1:
             return g[0][0]
-        return min(h for h, _ in g)
+        return min(g, key=_GUARD_VALUE)[0]
 
     def jump_set(self):
         """D over (x, u): an event of the current mode is due."""
@@ -433,7 +435,7 @@ class DockingController:
         sup = int(round(xl[_I_SUP]))
         out = list(xl)
         g = self._guards(xl, ul)
-        event = min(g, key=lambda p: p[0])[1] if g else "next"
+        event = min(g, key=_GUARD_VALUE)[1] if g else "next"
         psi = ul[2]
         if event == "at_quay":
             out[_I_AQ] = 1.0
