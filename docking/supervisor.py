@@ -322,9 +322,6 @@ class DockingController:
         return (body[0], body[1], dp_yaw)
 
     # -- control law ---------------------------------------------------------------------
-    def _dp(self, xl, ul):
-        return dp_terms_flat(self.gains, ul, xl)
-
     def _dp_active(self, sup):
         if sup == 1 or sup == self.abort_mode:
             return True
@@ -451,7 +448,7 @@ class DockingController:
             out[_I_R:_I_R + 3] = _standoff_point(ul, self.walls, self.abort.standoff) + (psi,)
             return np.array(out)
         if sup == 1:                     # arrival: freeze DP output, record the environment
-            pid, ff = self._dp(xl, ul)
+            pid, ff = dp_terms_flat(self.gains, ul, xl)
             out[_I_F:_I_F + 3] = to_ned((pid[0] + ff[0], pid[1] + ff[1], pid[2] + ff[2]), psi)
             out[_I_WB:_I_WB + 3] = self.env_estimate(ul)
         elif sup == 2:                   # departure
