@@ -115,6 +115,9 @@ class Priority(str, enum.Enum):
 
 _EPS = np.finfo(float).eps
 
+#: scipy's explicit Runge-Kutta solvers (see _Run._flow)
+_EXPLICIT_RK = (RK23, RK45, DOP853)
+
 # outcome of one flow
 _F_TEND, _F_LEAVE_C, _F_ENTER_D, _F_END = range(4)
 
@@ -148,6 +151,8 @@ def _note(exc, what, t, j, x):
     if hasattr(exc, "add_note"):
         exc.add_note(f"raised by {what} at t={float(t)!r}, j={j}, x={xs}")
     return exc
+
+
 def _evaluator(sol):
     """A fast scalar-time evaluator of one step's dense output.
 
@@ -177,14 +182,16 @@ def _evaluator(sol):
             return np.array(out)
         return ev
 
+    dot, powers, empty = Q.dot, range(order), np.empty
+
     def ev(t):
         x = (t - t_old) / h
-        p = np.empty(order)
+        p = empty(order)
         acc = 1.0
-        for k in range(order):
+        for k in powers:
             acc *= x
             p[k] = acc
-        return y_old + h * (Q @ p)
+        return y_old + h * dot(p)     # Q.dot(p): the BLAS gemv of Q @ p, with less call overhead
     return ev
 
 
@@ -402,7 +409,7 @@ class _Run:
         self.rtol, self.atol = rtol, atol
         self.atol_max = float(np.max(atol))
         self.max_step, self.first_step = max_step, first_step
-        self.scan = (np.arange(1, event_scan + 1) / (event_scan + 1)) if event_scan else None
+        self.scan = (np.arange(1, event_scan + 1) / (event_scan + 1)).tolist() if event_scan else None
         self.graze = event_scan > 0
         self.tol = set_tol
         self.zeno_jumps = zeno_jumps
@@ -732,8 +739,11 @@ class _Run:
         shape = x0.shape
         small_n = x0.size <= 8
         isfinite = math.isfinite
+        calls = 0
 
         def fun(t, y):
+            nonlocal calls
+            calls += 1
             # scipy's step loop never ends once its step size or trial state is NaN/inf: stop it here
             if not isfinite(t) or not (all(map(isfinite, y.tolist())) if small_n else _finite(y)):
                 raise _NonFinite(t, y.copy(), "the ODE solver's trial time or state became non-finite "
@@ -775,6 +785,13 @@ class _Run:
             solver = self.method_cls(fun, t0, x0, self.tf, **kw)
         except _NonFinite as e:
             return self._end("nonfinite", t0, x0, x0, j, e.what)
+        # scipy's explicit Runge-Kutta solvers evaluate only self.fun after __init__, which counts
+        # nfev and passes fun's float array through np.asarray (the identity here): let them call
+        # fun directly (it counts its calls). Their last stage evaluates fun at the step's end
+        # state, so fun has checked solver.y already.
+        direct = type(solver) in _EXPLICIT_RK
+        if direct:
+            solver.fun = fun
         d_outside = d_outside_start if self.d_const is None else True
         scan = self.scan
         graze = self.graze and check_d
@@ -801,7 +818,7 @@ class _Run:
                 if solver.status == "failed":
                     return self._end("failed", solver.t, solver.y, x0, j, msg)
                 t_old, t_new, y_new = solver.t_old, solver.t, solver.y
-                if not (all(map(isfinite, y_new.tolist())) if small_n else _finite(y_new)):
+                if not direct and not (all(map(isfinite, y_new.tolist())) if small_n else _finite(y_new)):
                     return self._end("nonfinite", t_old, seg_x[-1], x0, j, "the ODE step returned a non-finite state")
                 h = t_new - t_old
                 if h > h_big:
@@ -831,7 +848,9 @@ class _Run:
                     ev = _evaluator(sol)
                     # sample points in this step: interior scan points, then the end
                     if scan is not None:
-                        ts = (t_old + (t_new - t_old) * scan).tolist()
+                        # in floats: the operations of t_old + (t_new - t_old) * np.array(scan)
+                        t_a, h_f = float(t_old), float(h)
+                        ts = [t_a + h_f * s for s in scan]
                         if ev is sol:
                             ys = sol(np.asarray(ts))
                             pts = [(ts[k], ys[:, k]) for k in range(len(ts))]
@@ -899,7 +918,7 @@ class _Run:
             _explain_guard(exc, self.system, solver.t, j, solver.y)
             raise
         finally:
-            self.nfev += solver.nfev
+            self.nfev += calls if direct else solver.nfev
             # the step size the solver would take next seeds the next flow (scipy's initial-step
             # estimate costs two flow-map calls and is often far off right after a jump)
             hn = getattr(solver, "h_abs", None)
@@ -978,8 +997,9 @@ class _Run:
 
 def _finite(v):
     """Every entry of the float vector ``v`` is finite: its sum of squares is finite (a NaN or inf
-    makes it NaN or inf), else the exact test (squares of huge finite entries overflow)."""
-    return math.isfinite(v @ v) or bool(np.isfinite(v).all())
+    makes it NaN or inf), else the exact test (squares of huge finite entries overflow). ``v.dot``
+    costs half of ``v @ v`` per call (the hot path checks every flow-map input and output)."""
+    return math.isfinite(v.dot(v)) or bool(np.isfinite(v).all())
 
 
 def _illinois(g, a, b, ga, gb, xtol, crossed=True, tol=math.inf):
