@@ -165,6 +165,8 @@ def _evaluator(sol):
     if Q is None or type(sol).__name__ != "RkDenseOutput":
         return sol
     t_old, h, y_old = sol.t_old, sol.h, sol.y_old
+    # the power vector in floats (the same operations as on numpy scalars, without their overhead)
+    t_a, h_f = float(t_old), float(h)
     n, order = Q.shape
     if n * order <= 48:
         # small systems: plain floats beat numpy's per-call overhead
@@ -172,20 +174,20 @@ def _evaluator(sol):
         rng = range(order - 1, -1, -1)
 
         def ev(t):
-            x = (t - t_old) / h
+            x = (t - t_a) / h_f
             out = []
             for row, yk in zip(rows, y0):
                 acc = 0.0
                 for i in rng:
                     acc = (acc + row[i]) * x
-                out.append(yk + h * acc)
+                out.append(yk + h_f * acc)
             return np.array(out)
         return ev
 
     dot, powers, empty = Q.dot, range(order), np.empty
 
     def ev(t):
-        x = (t - t_old) / h
+        x = (t - t_a) / h_f
         p = empty(order)
         acc = 1.0
         for k in powers:
@@ -745,7 +747,8 @@ class _Run:
             nonlocal calls
             calls += 1
             # scipy's step loop never ends once its step size or trial state is NaN/inf: stop it here
-            if not isfinite(t) or not (all(map(isfinite, y.tolist())) if small_n else _finite(y)):
+            if not isfinite(t) or not (all(map(isfinite, y.tolist())) if small_n
+                                       else isfinite(y.dot(y)) or _finite(y)):
                 raise _NonFinite(t, y.copy(), "the ODE solver's trial time or state became non-finite "
                                               f"(t={float(t)!r})")
             try:
@@ -760,10 +763,8 @@ class _Run:
             if out.shape != shape:
                 raise ValueError(f"flow_map returned shape {out.shape} at t={float(t)!r}, j={j}, x={y.tolist()}; "
                                  f"expected {shape} (the output shape must not change during a run)")
-            if small_n:
-                if not all(map(isfinite, out.tolist())):
-                    raise _NonFinite(t, y.copy(), f"the flow map returned {out.tolist()}")
-            elif not _finite(out):
+            # _finite's first test inline (a call less per check)
+            if not (all(map(isfinite, out.tolist())) if small_n else isfinite(out.dot(out)) or _finite(out)):
                 raise _NonFinite(t, y.copy(), f"the flow map returned {out.tolist()}")
             return out
 
