@@ -501,7 +501,6 @@ class CompositeSystem(HybridSystem):
             raise ValueError(f"signals must be 'array' or 'list', got {signals!r}")
         self.signals = signals
         self._lists = False          # True while generating the hot-path functions in list mode
-        self._u_local = {}           # inputs bound to locals in the function being generated
         self.subsystems = subs
         self.jump_tol = float(jump_tol)
         self._jumpers_memo = None          # (key, answer) of the last _jumpers call
@@ -583,12 +582,12 @@ class CompositeSystem(HybridSystem):
         self._lists = signals == "list"     # the flow map and the guards: the hot path
         flow_subs = [k for k, s in enumerate(subs) if s.state_dim > 0 and s.flow_map is not None]
         src += self._gen_function("_flow", [k for k in flow_subs if subs[k].flow_arity > 1],
-                                  lambda: self._flow_body(flow_subs), x_subs=flow_subs)
+                                  self._flow_body(flow_subs), x_subs=flow_subs)
         if any(subs[k].flow_set.constant is False for k in c_parts):
             C = nowhere
         elif c_parts:
             src += self._gen_function("_guard_c", [k for k in c_parts if self._guard_info[(k, "flow")][2]],
-                                      lambda: self._guard_body(c_parts, "flow"), x_subs=c_parts)
+                                      self._guard_body(c_parts, "flow"), x_subs=c_parts)
             C = None
         else:
             C = everywhere
@@ -596,14 +595,14 @@ class CompositeSystem(HybridSystem):
             D = everywhere
         elif d_parts:
             src += self._gen_function("_guard_d", [k for k in d_parts if self._guard_info[(k, "jump")][2]],
-                                      lambda: self._guard_body(d_parts, "jump"), x_subs=d_parts)
+                                      self._guard_body(d_parts, "jump"), x_subs=d_parts)
             D = None
         else:
             D = nowhere
         self._lists = False                  # jumps, inputs(), outputs(): arrays, off the hot path
         all_inputs = [k for k, s in enumerate(subs) if s.input_dim > 0]
         src += self._gen_function("_all_inputs", all_inputs,
-                                  lambda: [f"    return ({''.join(self._u_expr(k) + ', ' for k in range(N))})"],
+                                  [f"    return ({''.join(self._u_expr(k) + ', ' for k in range(N))})"],
                                   x_subs=[])
         self.source = "\n".join(src) + "\n"
         code = compile(self.source, f"<composite {name!r}: generated maps>", "exec")
@@ -662,16 +661,19 @@ class CompositeSystem(HybridSystem):
 
     def _u_expr(self, k):
         s = self.subsystems[k]
-        if self._lists and not s.lists:           # an array block in a list composite
-            return "_E" if s.input_dim == 0 else f"_A({self._signal_u_expr(k)})"
-        return self._signal_u_expr(k)
+        if self._lists and not s.lists:
+            self._lists = False                   # an array block in a list composite
+            try:
+                return "_E" if s.input_dim == 0 else f"_A({self._list_u_expr(k)})"
+            finally:
+                self._lists = True
+        return self._list_u_expr(k) if self._lists else self._array_u_expr(k)
 
-    def _signal_u_expr(self, k):
-        """Input of subsystem ``k`` as the signals carry it: the local ``u<k>`` when the function
-        being generated binds it (see :meth:`_gen_function`), else from the outputs."""
-        return self._u_local.get(k) or self._array_u_expr(k, lists=self._lists)
+    def _list_u_expr(self, k):
+        return self._array_u_expr(k, lists=True)
 
-    def _array_u_expr(self, k, lists):
+    def _array_u_expr(self, k, lists=None):
+        lists = self._lists if lists is None else lists
         s = self.subsystems[k]
         if s.input_dim == 0:
             return "_EL" if lists else "_E"
@@ -705,18 +707,9 @@ class CompositeSystem(HybridSystem):
         return plain + [k for k in self._topo if k in need]
 
     def _gen_function(self, fname, input_subs, body, x_subs=None):
-        """Source of ``def fname(x, t, j)``: slices, outputs for ``input_subs``' inputs, then ``body()``.
-
-        An input that is both an output's argument (a feedthrough block) and used by ``body()``
-        (the subsystems ``input_subs``), and is not a whole output, is assembled once into a
-        local ``u<k>`` before the block's output (its sources are evaluated by then).
-        """
+        """Source of ``def fname(x, t, j)``: slices, outputs for ``input_subs``' inputs, then ``body``."""
         subs = self.subsystems
         outs = self._needed_outputs(input_subs)
-        shared = {k for k in outs if subs[k].output is not None and k in input_subs
-                  and (subs[k].feedthrough or getattr(subs[k], "_output_of_u", None) is not None)
-                  and not _NAME_RE.match(self._array_u_expr(k, lists=self._lists))}
-        self._u_local = {}
         x_needed = set(input_subs if x_subs is None else x_subs) | set(outs)
         lines = [f"def {fname}(x, t, j):"]
         if self._lists and any(subs[k].state_dim for k in x_needed):
@@ -728,9 +721,6 @@ class CompositeSystem(HybridSystem):
                 lines.append(f"    x{k} = {src}[{sl.start}:{sl.stop}]")
         for k in outs:
             s = subs[k]
-            if k in shared:
-                lines.append(f"    u{k} = {self._signal_u_expr(k)}")
-                self._u_local[k] = f"u{k}"
             # an array block in a list composite gives a list; a list block (lists=True) in an
             # array composite (or an array path of a list composite) gives an array
             wrap = ("_L" if not s.lists else "") if self._lists else ("_A" if s.lists else "")
@@ -742,9 +732,7 @@ class CompositeSystem(HybridSystem):
                 lines.append(f"    y{k} = {wrap}(_h{k}({self._x_expr(k)}, {self._u_expr(k)}))")
             else:
                 lines.append(f"    y{k} = {wrap}(_h{k}({self._x_expr(k)}))")
-        lines += body()
-        self._u_local = {}
-        return lines + [""]
+        return lines + body + [""]
 
     def _call(self, fn, arity, k):
         args = [self._x_expr(k), self._u_expr(k), "t", f"_int(x[{self._counters[k]}] + 0.5)"][:arity]

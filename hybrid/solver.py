@@ -787,10 +787,11 @@ class _Run:
         except _NonFinite as e:
             return self._end("nonfinite", t0, x0, x0, j, e.what)
         # scipy's explicit Runge-Kutta solvers evaluate only self.fun after __init__, which counts
-        # nfev and passes fun's float array through np.asarray (the identity here): let them call
-        # fun directly (it counts its calls). Their last stage evaluates fun at the step's end
-        # state, so fun has checked solver.y already.
-        direct = type(solver) in _EXPLICIT_RK
+        # nfev and passes fun's float array through np.asarray (the identity here; a vectorized
+        # solver reshapes y too, so it keeps its wrapper): let them call fun directly (it counts its
+        # calls). Their last stage evaluates fun at the step's end state, so fun has checked
+        # solver.y already.
+        direct = type(solver) in _EXPLICIT_RK and not solver.vectorized
         if direct:
             solver.fun = fun
         d_outside = d_outside_start if self.d_const is None else True
