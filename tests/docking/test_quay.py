@@ -231,6 +231,12 @@ def test_rotating_the_whole_setup_changes_nothing_in_body_frame(theta, model, po
     ga = [g[0] for g in qa.guards(pose, nu, z, tau)]
     gb = [g[0] for g in qb.guards(reta, nu, z, tau)]
     np.testing.assert_allclose(gb, ga, rtol=1e-9, atol=1e-11)
+    # the jump takes the most-due transition; two walls due equally (to rounding: a vessel exactly at
+    # the corner, both guards equal to 1e-16) may be taken in either order once rotated (hypothesis
+    # found theta=2.5 at pose (2.7, 5.0, 0)): compare the jumps where the choice is clear
+    due = sorted(ga, reverse=True)
+    if len(due) > 1 and due[0] - due[1] <= 1e-12:
+        return
     ja, jb = qa.jump(pose, nu, z, tau), qb.jump(reta, nu, z, tau)
     np.testing.assert_allclose(jb[0], ja[0], rtol=1e-9, atol=1e-11)
     np.testing.assert_allclose(jb[1], ja[1], rtol=1e-9, atol=1e-11)
