@@ -21,7 +21,8 @@ memory of one run (tracemalloc peak).
 levers on 1 worker (the throughput curve over workers).
 
 Part 3 (``--figure``): the README figure's whole envelope (5 methods x 36 directions, tol 0.1 m/s),
-levers on, and with ``--figure-baseline`` also off, measured in the same run.
+levers on, and with ``--figure-baseline`` also off, with ``--figure-no-group`` also on but without
+grouping the methods of one wind point into one job, measured in the same run.
 """
 
 from __future__ import annotations
@@ -64,6 +65,9 @@ def main(argv=None):
     ap.add_argument("--no-dask", action="store_true")
     ap.add_argument("--figure", action="store_true", help="part 3: the README figure's whole envelope (~600 runs)")
     ap.add_argument("--figure-baseline", action="store_true", help="part 3 also with the levers off (baseline)")
+    ap.add_argument("--figure-no-group", action="store_true",
+                    help="part 3 also with the levers on but the runs of one wind point not grouped into one "
+                         "job (docking.envelope.fast.GROUP_DEPARTURES = False)")
     ap.add_argument("--figure-step", type=float, default=10.0,
                     help="part 3: direction step, deg (10: the figure, 539 runs; 5: 72 directions, ~1,085 runs)")
     a = ap.parse_args(argv)
@@ -113,14 +117,22 @@ def figure(a):
     print(f"{'levers':30s} {'runs':>5s} {'rounds':>6s} {'wall s':>7s} {'runs/s':>7s} {'CPU-s/run':>9s} "
           f"{'1,000 runs':>10s} {'x base':>7s}")
     rows = [("both (default)", dict(settle=True, share_prefix=True))]
+    if a.figure_no_group:
+        rows.insert(0, ("both, runs not grouped", dict(settle=True, share_prefix=True, _group=False)))
     if a.figure_baseline:
         rows.insert(0, ("off (full runs, baseline)", dict(settle=False, share_prefix=False)))
     kw = dict(FIGURE)
     if a.figure_step != 10.0:
         kw["directions_deg"] = [float(d) for d in np.arange(0.0, 360.0, a.figure_step)]
     base = None
+    from docking.envelope import fast
     for name, lev in rows:
-        res, wall, cpu, _ = _timed_cpu(**kw, workers=a.workers, **lev)
+        lev = dict(lev)
+        fast.GROUP_DEPARTURES = lev.pop("_group", True)
+        try:
+            res, wall, cpu, _ = _timed_cpu(**kw, workers=a.workers, **lev)
+        finally:
+            fast.GROUP_DEPARTURES = True
         n = res.runs_total
         base = base or wall
         print(f"{name:30s} {n:5d} {res.rounds:6d} {wall:7.1f} {n / wall:7.2f} {cpu / max(n, 1):9.3f} "

@@ -76,6 +76,9 @@ DEPARTURE_PREFIX = True
 #: Scenario keys (by prefix) that act only from departure on: runs differing only in these share
 #: the departure prefix.
 DEPARTURE_KEYS = ("unberthing.",)
+#: The envelope sends the runs of one departure family to one worker as one job
+#: (:func:`departure_group`); False: one run per job, as before (for benchmarks).
+GROUP_DEPARTURES = True
 
 _CACHE = OrderedDict()
 _DEP_CACHE = OrderedDict()

@@ -259,13 +259,12 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
     if run_fn is None and (settle or share_prefix):
         import functools
 
-        from .fast import departure_group
-        from .fast import run_json as fast_run_json
-        run_fn = functools.partial(fast_run_json, judged=tuple(op.judged) if settle else None,
+        from . import fast
+        run_fn = functools.partial(fast.run_json, judged=tuple(op.judged) if settle else None,
                                    settle=bool(settle), share_prefix=bool(share_prefix))
-        if share_prefix:
+        if share_prefix and fast.GROUP_DEPARTURES:
             # the methods of one wind point go to one worker, which simulates their departure prefix once
-            group = functools.partial(departure_group, base)
+            group = functools.partial(fast.departure_group, base)
     runner = _Runner(base, db, run_fn, workers, scheduler, dask_local, bar if bar is not None else False, name,
                      group=group)
     rows = {}
