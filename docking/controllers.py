@@ -609,10 +609,13 @@ def wind_load_estimate(true_load_body, psi, params):
 
     ``w_hat^N = accuracy * R(psi) tau_w + bias``.
     """
-    f = to_ned(true_load_body, psi)
+    c = math.cos(psi)
+    s = math.sin(psi)
+    x, y = true_load_body[0], true_load_body[1]
     a = params.accuracy
     b = params.bias
-    return (a * f[0] + b[0], a * f[1] + b[1], a * f[2] + b[2])
+    # R(psi) tau_w (to_ned) written out: this is in the quayside mode's flow map and guard
+    return (a * (c * x - s * y) + b[0], a * (s * x + c * y) + b[1], a * true_load_body[2] + b[2])
 
 
 def wind_feedforward_ned(w_unb_ned, w_berth_ned):

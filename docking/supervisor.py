@@ -53,7 +53,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from operator import itemgetter
 
 import numpy as np
 
@@ -61,7 +60,7 @@ from hybrid.sets import Sublevel
 
 from .kinematics import wrap_angle
 from .controllers import (BerthingParams, WindFeedforwardParams, arrival_guard, berthing_force_ned,
-                          dp_terms_flat, prepare_walls, reset_target, to_body, to_ned, wall_distances, wind_load_estimate)
+                          dp_terms_flat, prepare_walls, reset_target, to_ned, wall_distances, wind_load_estimate)
 from .errors import check_choice
 from .layout import Layout
 from .reference import ReferenceParams, reference_rhs, settled_state
@@ -101,7 +100,6 @@ _TAIL = (0.0, 1.0) + (0.0,) * 9
 _I_TB, _I_AQ, _I_HL, _I_TD, _I_DN, _I_DE, _I_AC = (CTRL_LAYOUT.index(n) for n in (
     "t_bias", "at_quay", "hold_lost", "t_dep", "depN", "depE", "abort_cause"))
 _ZERO7 = (0.0,) * 7
-_GUARD_VALUE = itemgetter(0)        # of a (h, event) pair of _guards
 # the flow's states 9.. (integrator, sup, t_mode, memories, bias clock, ...) outside DP:
 # integrator held, time in mode' = 1, the bias clock stopped or running
 _HELD = _ZERO3 + _TAIL + _ZERO7
@@ -318,8 +316,9 @@ class DockingController:
         psi = ul[2]
         f = berthing_force_ned(xl[_I_TB], xl[_I_F:_I_F + 3], self.walls, self.berthing)
         h = self.hold_force_ned(xl, ul)
-        body = to_body((f[0] + h[0], f[1] + h[1], 0.0), psi)
-        return (body[0], body[1], dp_yaw)
+        fn, fe = f[0] + h[0], f[1] + h[1]
+        c, s = math.cos(psi), math.sin(psi)
+        return (c * fn + s * fe, -s * fn + c * fe, dp_yaw)         # to_body, written out
 
     # -- control law ---------------------------------------------------------------------
     def _dp_active(self, sup):
@@ -363,53 +362,82 @@ class DockingController:
         return [*ref, *_HELD]
 
     # -- supervisor ------------------------------------------------------------------------
-    def _guards(self, xl, ul):
-        """``[(h, event)]`` of the events enabled now; ``h <= 0`` fires (each continuous in x, u)."""
+    def _guards(self, xl, ul, events=None):
+        """Values ``h`` of the guards of the events enabled now; ``h <= 0`` fires (each continuous
+        in x, u). With a list ``events``, the events' names are appended to it in the same order."""
         sup = int(round(xl[_I_SUP]))
-        out = []
         if sup == 1:
-            out.append((arrival_guard(ul[0:3], self.walls, self.d_berth), "next"))
-        elif sup == 2:
+            if events is not None:
+                events.append("next")
+            return [arrival_guard(ul, self.walls, self.d_berth)]
+        if sup == 2:
             if self.departure_time is not None:
-                out.append((self.departure_time - ul[6], "next"))
+                out = [self.departure_time - ul[6]]
             else:
-                out.append((self.quay_time - xl[_I_TM], "next"))
+                out = [self.quay_time - xl[_I_TM]]
+            if events is not None:
+                events.append("next")
             if xl[_I_AQ] < 0.5:
-                out.append((min(wall_distances(ul[0:3], self.walls)), "at_quay"))
+                out.append(min(wall_distances(ul, self.walls)))
+                if events is not None:
+                    events.append("at_quay")
             elif self.tau_max is not None and xl[_I_HL] < 0.5:
                 # the demand exceeds the limit and the produced thrust (a lagged state, so the guard
                 # is continuous in t even where the wind steps on) has reached 99 % of it
-                tm = self.tau_max
+                # (the conditional expressions are max(a, b) as the builtin evaluates it)
+                tm0, tm1 = self.tau_max[0], self.tau_max[1]
                 c = self.quayside_force(xl, ul, 0.0)
-                demand = max(abs(c[0]) / tm[0], abs(c[1]) / tm[1])
-                produced = max(abs(ul[10]) / tm[0], abs(ul[11]) / tm[1])
-                out.append((max(1.0 - demand, HOLD_LOST_LEVEL - produced), "hold_lost"))
-        elif sup < self.abort_mode:
+                a, b = abs(c[0]) / tm0, abs(c[1]) / tm1
+                demand = b if b > a else a
+                a, b = abs(ul[10]) / tm0, abs(ul[11]) / tm1
+                produced = b if b > a else a
+                a, b = 1.0 - demand, HOLD_LOST_LEVEL - produced
+                out.append(b if b > a else a)
+                if events is not None:
+                    events.append("hold_lost")
+            return out
+        out = []
+        if sup < self.abort_mode:
             if sup == 3:
-                out.append((self.unberthing.handover_guard(self, xl, ul), "next"))
+                out.append(self.unberthing.handover_guard(self, xl, ul))
+                if events is not None:
+                    events.append("next")
             if self.abort.enabled:
-                out.extend(self._abort_guards(xl, ul))
+                self._abort_guards(xl, ul, out, events)
         return out
 
-    def _abort_guards(self, xl, ul):
+    def _abort_guards(self, xl, ul, out, events):
+        """Append the abort guards' values to ``out`` (and, with a list ``events``, their names).
+
+        The conditional expressions are ``max(a, b)`` / ``min(a, b)`` as the builtins evaluate them."""
         a = self.abort
+        lookahead, v_rec = a.lookahead, a.recontact_speed
+        band, slide = a.contact_band, a.slide_distance
         n, e, psi = ul[0], ul[1], ul[2]
+        dn, de = xl[_I_DN], xl[_I_DE]
         c, s = math.cos(psi), math.sin(psi)
         vn = c * ul[3] - s * ul[4]
         ve = s * ul[3] + c * ul[4]
-        out = []
         dmin = math.inf
         for (n0, e0, cb, sb, _b) in self.walls:
             dist = -((n - n0) * cb + (e - e0) * sb)
-            dmin = min(dmin, dist)
+            if dist < dmin:
+                dmin = dist
             v_in = vn * cb + ve * sb                      # normal speed into this wall
             # heading into the wall faster than recontact_speed and within lookahead of it
-            out.append((max(dist - max(v_in, 0.0) * a.lookahead, a.recontact_speed - v_in), "abort1"))
+            h1 = dist - (0.0 if 0.0 > v_in else v_in) * lookahead
+            h2 = v_rec - v_in
+            out.append(h2 if h2 > h1 else h1)
             # slid along a wall it touches
-            along = abs(-(n - xl[_I_DN]) * sb + (e - xl[_I_DE]) * cb)
-            out.append((max(dist - a.contact_band, a.slide_distance - along), "abort2"))
-        out.append((max(a.clear_within - (ul[6] - xl[_I_TD]), dmin - self.d_switch), "abort3"))
-        return out
+            h1 = dist - band
+            h2 = slide - abs(-(n - dn) * sb + (e - de) * cb)
+            out.append(h2 if h2 > h1 else h1)
+        h1 = a.clear_within - (ul[6] - xl[_I_TD])
+        h2 = dmin - self.d_switch
+        out.append(h2 if h2 > h1 else h1)
+        if events is not None:
+            events.extend(("abort1", "abort2") * len(self.walls))
+            events.append("abort3")
 
     def transition_guard(self, x, u):
         """The smallest guard of the events enabled now: ``<= 0`` jumps (continuous in x, u)."""
@@ -419,8 +447,8 @@ class DockingController:
         if not g:
             return math.inf
         if len(g) == 1:
-            return g[0][0]
-        return min(g, key=_GUARD_VALUE)[0]
+            return g[0]
+        return min(g)
 
     def jump_set(self):
         """D over (x, u): an event of the current mode is due."""
@@ -431,8 +459,9 @@ class DockingController:
         ul = u if type(u) is list else u.tolist()
         sup = int(round(xl[_I_SUP]))
         out = list(xl)
-        g = self._guards(xl, ul)
-        event = min(g, key=_GUARD_VALUE)[1] if g else "next"
+        events = []
+        g = self._guards(xl, ul, events)
+        event = events[g.index(min(g))] if g else "next"
         psi = ul[2]
         if event == "at_quay":
             out[_I_AQ] = 1.0
