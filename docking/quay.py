@@ -103,6 +103,7 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import math
+from operator import itemgetter
 from typing import Tuple
 
 import numpy as np
@@ -146,6 +147,8 @@ def _pair(field, value, what):
 #: It must exceed the solver's membership tolerance on guard values (hybrid.sets.DEFAULT_TOL =
 #: 1e-9), or a state resting at the hysteresis counts as "in D" and jumps again at once.
 HYSTERESIS = 1e-7
+
+_VALUE = itemgetter(0)          # of a (value, wall, kind) transition
 
 
 @dataclasses.dataclass(frozen=True)
@@ -388,6 +391,9 @@ class Quay:
         #: with every wall free the jump guard depends on the pose and the contact state only
         #: (the model's ``free_guard``, or only arrivals are due): :meth:`free_jump_guard`
         self.free_guard_pose_only = self._free_guard is not None or self.rests_when_free
+        # the modes whose transitions do not read the wall's multiplier (the model's optional
+        # ``multiplier_free_modes``): with every wall in one, jump_guard needs no contact evaluation
+        self._multiplier_free_modes = tuple(getattr(self.contact, "multiplier_free_modes", ()))
 
     # -- construction helpers --------------------------------------------------------
     @staticmethod
@@ -504,7 +510,8 @@ class Quay:
             a2 = i20 * ax + i21 * ay + i22 * an
             kb1, kb2 = self._kb1, self._kb2
             mu = self.friction
-            rows = []
+            one = len(cons) == 1            # the common case: its values stay the loop's locals
+            rows = None if one else []
             for i in cons:
                 c, s, g3, p, w = self.geometry(N, E, cp, sp, u, v, r, i)
                 _, _, _, xo, yo = self._geo[i]
@@ -524,12 +531,18 @@ class Quay:
                 m0 = i00 * dx + i01 * dy + i02 * dn
                 m1 = i10 * dx + i11 * dy + i12 * dn
                 m2 = i20 * dx + i21 * dy + i22 * dn
-                rows.append((i, c, s, g3, b, dx, dy, dn, m0, m1, m2, vt, sig))
-            k = len(rows)
-            if k == 1:
-                i, c, s, g3, b, dx, dy, dn, m0, m1, m2, vt, sig = rows[0]
-                lams = (b / (c * m0 + s * m1 + g3 * m2),)
-            elif k == 2:
+                if not one:
+                    rows.append((i, c, s, g3, b, dx, dy, dn, m0, m1, m2, vt, sig))
+            if one:
+                L = b / (c * m0 + s * m1 + g3 * m2)
+                cx -= L * dx
+                cy -= L * dy
+                cn -= L * dn
+                lam[i] = L
+                if mu > 0.0:
+                    zdot[4 * i + 2] = mu * abs(L) * sig * vt
+                return cx, cy, cn, fx, fy, fn, lam, zdot
+            if len(rows) == 2:
                 r0, r1 = rows
                 A00 = r0[1] * r0[8] + r0[2] * r0[9] + r0[3] * r0[10]
                 A01 = r0[1] * r1[8] + r0[2] * r1[9] + r0[3] * r1[10]
@@ -607,8 +620,15 @@ class Quay:
                     break
             else:                                 # every wall free: the common case
                 return self.free_jump_guard(eta, z)
+        lf = self._multiplier_free_modes
+        if lf:
+            for k in self._mode_slots:
+                if z[k] not in lf:
+                    break
+            else:                                 # no transition reads a multiplier: no contact load
+                return max(self._transitions(eta, nu, z, [None] * self.n_walls), key=_VALUE)[0]
         lam = self._evaluate(eta, nu, z, tau_ext)[6]
-        return max([t[0] for t in self._transitions(eta, nu, z, lam)])
+        return max(self._transitions(eta, nu, z, lam), key=_VALUE)[0]
 
     def free_jump_guard(self, eta, z):
         """:meth:`jump_guard` when every wall is free (mode 0), for a quay with

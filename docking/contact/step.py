@@ -62,6 +62,9 @@ class StepContact(ImpactContact):
     keys = ("corner_hold",)
     description = "thesis (2.8)-(2.10): constant force F_q = 10 x max thrust past the wall"
     constrained_mode = 2.0
+    #: the modes whose transitions (arrive, exit) do not read the wall's multiplier
+    #: (:meth:`docking.quay.Quay.jump_guard` then skips the contact evaluation)
+    multiplier_free_modes = (0.0, 1.0)
 
     def configure(self, quay, thrusters, options):
         from ..thrusters import ThrusterParams
