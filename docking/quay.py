@@ -387,6 +387,8 @@ class Quay:
         self._mode_slots = tuple(Z_PER_WALL * i for i in range(self.n_walls))
         # the geometry of each wall with the index of its face slot in z
         self._geo_face = tuple(g + (Z_PER_WALL * i + 3,) for i, g in enumerate(self._geo))
+        # the wall's index and its mode slot in z with its geometry
+        self._geo_mode = tuple((i, Z_PER_WALL * i) + g for i, g in enumerate(self._geo))
         self._free_guard = getattr(self.contact, "free_guard", None)
         #: with every wall free the jump guard depends on the pose and the contact state only
         #: (the model's ``free_guard``, or only arrivals are due): :meth:`free_jump_guard`
@@ -598,10 +600,10 @@ class Quay:
         self._eta = eta                 # read by models whose guards need the whole pose (hull)
         out = []
         trans = self.contact.transitions
-        for i, (cb, sb, pc, xo, yo) in enumerate(self._geo):
+        for i, k, cb, sb, pc, xo, yo in self._geo_mode:
             # the penetration p of geometry()
             p = N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp)
-            trans(self, i, z[4 * i], z, p, lam[i], out)
+            trans(self, i, z[k], z, p, lam[i], out)
         return out
 
     def guards(self, eta, nu, z, tau_ext):
