@@ -155,7 +155,8 @@ class HullContact(ContactModel):
         if kind == "list":
             return [f for f in data if smin <= f <= smax]
         off, d, a, b = data
-        lo, hi = max(smin, a), min(smax, b)
+        lo = a if a > smin else smin                 # max(smin, a), min(smax, b)
+        hi = b if b < smax else smax
         if lo > hi:
             return []
         k0, k1 = math.ceil((lo - off) / d), math.floor((hi - off) / d)
@@ -186,35 +187,43 @@ class HullContact(ContactModel):
 
     def _contacts_at(self, quay, i, N, E, cp, sp):
         """:meth:`_contacts`, computed."""
-        pts, c, s = self._points(quay, i, N, E, cp, sp)
-        a, b = quay.walls[i].extent
-        out = []
-        deepest = None
-        h = quay.fender_projection
-        for sj, pj, x, y in pts:
-            if a <= sj <= b:
-                if deepest is None or pj > deepest:
-                    deepest = pj
-                if pj > h:
-                    out.append(("quay", pj - h, x, y))
-        ss = [q[0] for q in pts]
+        c, s, p0, s0 = _wall_frame(quay, i, N, E, cp, sp)
+        hull = quay._hull_pts
+        ss = [s0 - x * s + y * c for x, y in hull]           # the (s, p) of _points
+        ps = [p0 + x * c + y * s for x, y in hull]
         smin = min(ss)
         smax = max(ss)
-        n = len(pts)
+        a, b = quay.walls[i].extent
+        if a <= smin and smax <= b:                          # the whole hull is within the segment
+            pin, hin = ps, hull
+        else:
+            pin = [pj for sj, pj in zip(ss, ps) if a <= sj <= b]
+            hin = [q for sj, q in zip(ss, hull) if a <= sj <= b]
+        deepest = max(pin) if pin else None
+        h = quay.fender_projection
+        # no in-segment vertex is deeper than the deepest one
+        out = [("quay", pj - h, x, y) for pj, (x, y) in zip(pin, hin) if pj > h] if pin and deepest > h else []
         fenders = self._fender_positions(quay, i, smin, smax)
         if fenders:
-            edges = [(pts[k], pts[(k + 1) % n]) for k in range(n)]
-        for sf in fenders:
-            best = None
-            for (s1, p1, x1, y1), (s2, p2, x2, y2) in edges:
-                if (s1 - sf) * (s2 - sf) > 0.0 or s1 == s2:
-                    continue
-                f = (sf - s1) / (s2 - s1)
-                pf = p1 + f * (p2 - p1)
-                if best is None or pf > best[0]:
-                    best = (pf, x1 + f * (x2 - x1), y1 + f * (y2 - y1))
-            if best is not None:
-                out.append(("fender", best[0], best[1], best[2]))
+            n = len(hull)
+            sn = ss[1:]                                      # edge k runs from vertex k to k + 1 (mod n)
+            sn.append(ss[0])
+            pn = ps[1:]
+            pn.append(ps[0])
+            for sf in fenders:
+                best = None
+                for k, s1, s2 in zip(range(n), ss, sn):
+                    if (s1 - sf) * (s2 - sf) > 0.0 or s1 == s2:
+                        continue
+                    f = (sf - s1) / (s2 - s1)
+                    p1 = ps[k]
+                    pf = p1 + f * (pn[k] - p1)
+                    if best is None or pf > best:
+                        best, kb, fb = pf, k, f
+                if best is not None:
+                    x1, y1 = hull[kb]
+                    x2, y2 = hull[kb + 1 if kb + 1 < n else 0]
+                    out.append(("fender", best, x1 + fb * (x2 - x1), y1 + fb * (y2 - y1)))
         return out, c, s, deepest
 
     def measure(self, quay, i, N, E, cp, sp):
@@ -248,20 +257,22 @@ class HullContact(ContactModel):
         X = Y = Nm = 0.0
         Fn = xm = ym = 0.0
         diss = stored = 0.0
+        spring, spring_energy, cf = quay.spring, quay.spring_energy, quay.damping
+        kq, cq = quay.quay_stiffness, quay.quay_damping
         for kind, d, x, y in contacts:
             g3 = x * s - y * c
             w = c * u + s * v + g3 * r
             if kind == "fender":
                 if d <= 0.0:
                     continue
-                Fs = quay.spring(d)
-                F = Fs + quay.damping * w
-                stored += quay.spring_energy(d)
-                cd = quay.damping
+                Fs = spring(d)
+                F = Fs + cf * w
+                stored += spring_energy(d)
+                cd = cf
             else:
-                F = quay.quay_stiffness * d + quay.quay_damping * w
-                stored += 0.5 * quay.quay_stiffness * d * d
-                cd = quay.quay_damping
+                F = kq * d + cq * w
+                stored += 0.5 * kq * d * d
+                cd = cq
             if F <= 0.0:
                 # a fender cannot pull: its face lets go of the receding hull and relaxes through
                 # its own damper, dissipating the spring energy released as delta falls
@@ -278,9 +289,10 @@ class HullContact(ContactModel):
         quay._hull_stored[i] = stored
         # friction: solved jointly for every wall in contact once the last of them is reached
         # (two sticking walls of a corner are coupled through M^-1)
-        first = not any(z[4 * k] > 0.5 for k in range(i))
-        last = not any(z[4 * k] > 0.5 for k in range(i + 1, quay.n_walls))
-        if first:
+        for k in range(i):
+            if z[4 * k] > 0.5:
+                break
+        else:                                       # the first wall in contact
             quay._hull_pending = []
         zdot[4 * i + 2] = diss
         if Fn > 0.0 and quay.friction_static > 0.0:
@@ -289,8 +301,12 @@ class HullContact(ContactModel):
             t3 = xm * c + ym * s
             quay._hull_pending.append((i, Fn, c, s, t3, xm, ym, X, Y, Nm))
         extra = (0.0, 0.0, 0.0)
-        if last and quay._hull_pending:
-            extra = self._friction(quay, quay._hull_pending, u, v, r, zdot)
+        for k in range(i + 1, quay.n_walls):
+            if z[4 * k] > 0.5:
+                break
+        else:                                       # the last wall in contact
+            if quay._hull_pending:
+                extra = self._friction(quay, quay._hull_pending, u, v, r, zdot)
         X, Y, Nm = X + extra[0], Y + extra[1], Nm + extra[2]
         if Fn <= 0.0:
             if extra != (0.0, 0.0, 0.0):
