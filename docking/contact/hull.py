@@ -71,6 +71,11 @@ __all__ = ["HullContact", "HULL", "hull_contact_points"]
 QUAY_STIFFNESS_FACTOR = 100.0
 #: Default fender pitch as a fraction of L_oa (PIANC 2002 WG33 4.4 rule of thumb, verify).
 FENDER_PITCH = 0.15
+#: Poses per wall kept by the contact-point memo (:meth:`HullContact._contacts`): the hybrid
+#: solver's default ``event_scan`` (4 guard samples inside a step), the step's end and one more.
+MEMO_POSES = 6
+#: A margin far below any along-wall distance and with a square far above the smallest float.
+TINY = 1e-150
 
 
 def _wall_frame(quay, i, N, E, cp, sp):
@@ -142,7 +147,7 @@ class HullContact(ContactModel):
                 off = (a + d / 2.0) if math.isfinite(a) else ((b - d / 2.0) if math.isfinite(b) else d / 2.0)
                 quay._hull_fenders.append(("lattice", (off, d, a, b)))
         quay._hull_stored = [0.0] * quay.n_walls
-        quay._hull_memo = [None] * quay.n_walls          # _contacts at the last pose of each wall
+        quay._hull_memo = [None] * quay.n_walls          # _contacts at the last poses of each wall
 
     # -- geometry --------------------------------------------------------------------------------
     def _points(self, quay, i, N, E, cp, sp):
@@ -167,22 +172,30 @@ class HullContact(ContactModel):
         compression) or "quay" (depth = p - h, a vertex past the solid quay), and (c, s), the
         hull's deepest in-segment vertex p (or None).
 
-        Kept for the last pose of each wall (``quay._hull_memo``): a guard call evaluates the
-        contact load (:meth:`wall_flow`) and then the transitions (:meth:`measure`) at the same
-        pose, and the solver asks for the flow map and the guards at the same state. The result
-        is a function of ``(i, N, E, cp, sp)`` and of the quay's configuration alone, so it is
-        reused only for exactly those floats (and the same configuration, set by
-        :meth:`configure`, which clears the memo); callers do not modify it.
+        Kept for the last :data:`MEMO_POSES` poses of each wall (``quay._hull_memo``): a guard
+        call evaluates the contact load (:meth:`wall_flow`) and then the transitions
+        (:meth:`measure`) at the same pose, and the solver evaluates the guards at the end state
+        of a step, whose flow map it evaluated (the step's last stage) before the guards at the
+        step's interior scan points. The result is a function of ``(i, N, E, cp, sp)`` and of
+        the quay's configuration alone, so it is reused only for exactly those floats (and the
+        same configuration, set by :meth:`configure`, which clears the memo); callers do not
+        modify it.
         """
         memo = getattr(quay, "_hull_memo", None)
         if memo is None:
             return self._contacts_at(quay, i, N, E, cp, sp)
         key = (N, E, cp, sp, quay.fender_projection)
-        hit = memo[i]
-        if hit is not None and hit[0] == key:
-            return hit[1]
+        kept = memo[i]
+        if kept is None:
+            kept = memo[i] = []
+        else:
+            for k, res in reversed(kept):                # newest first
+                if k == key:
+                    return res
         res = self._contacts_at(quay, i, N, E, cp, sp)
-        memo[i] = (key, res)
+        if len(kept) == MEMO_POSES:
+            del kept[0]
+        kept.append((key, res))
         return res
 
     def _contacts_at(self, quay, i, N, E, cp, sp):
@@ -210,9 +223,17 @@ class HullContact(ContactModel):
             sn.append(ss[0])
             pn = ps[1:]
             pn.append(ps[0])
+            edges = None
+            if len(fenders) > 2:
+                # only the edges that can cross a fender's line: an edge entirely short of the
+                # first fender by more than TINY (or past the last one) has (s1 - sf) * (s2 - sf)
+                # > TINY**2 > 0 for every fender (rounding is monotone), as has one with s1 == s2
+                f0, f1 = fenders[0], fenders[-1]
+                edges = [(k, s1, s2) for k, s1, s2 in zip(range(n), ss, sn) if s1 != s2 and not (
+                    f0 - s1 > TINY and f0 - s2 > TINY or s1 - f1 > TINY and s2 - f1 > TINY)]
             for sf in fenders:
                 best = None
-                for k, s1, s2 in zip(range(n), ss, sn):
+                for k, s1, s2 in zip(range(n), ss, sn) if edges is None else edges:
                     if (s1 - sf) * (s2 - sf) > 0.0 or s1 == s2:
                         continue
                     f = (sf - s1) / (s2 - s1)
@@ -260,11 +281,12 @@ class HullContact(ContactModel):
         spring, spring_energy, cf = quay.spring, quay.spring_energy, quay.damping
         kq, cq = quay.quay_stiffness, quay.quay_damping
         for kind, d, x, y in contacts:
+            fender = kind == "fender"
+            if fender and d <= 0.0:
+                continue
             g3 = x * s - y * c
             w = c * u + s * v + g3 * r
-            if kind == "fender":
-                if d <= 0.0:
-                    continue
+            if fender:
                 Fs = spring(d)
                 F = Fs + cf * w
                 stored += spring_energy(d)
@@ -276,7 +298,7 @@ class HullContact(ContactModel):
             if F <= 0.0:
                 # a fender cannot pull: its face lets go of the receding hull and relaxes through
                 # its own damper, dissipating the spring energy released as delta falls
-                if kind == "fender" and w < 0.0:
+                if fender and w < 0.0:
                     diss -= Fs * w
                 continue
             diss += cd * w * w

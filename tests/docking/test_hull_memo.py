@@ -120,3 +120,68 @@ def test_measure_with_memo(hull):
             want = pmax if pmax < -1e-3 * quay.L_ref else (max(d for _, d, _, _ in ref) if ref
                                                             else -1e-3 * quay.L_ref)
             assert m0 == m1 == want
+
+
+def _quay(overrides):
+    cfg = scenario.load("s1_unb1_noreset", {"quay.model": "hull", "quay.beta": [0.0], **overrides})
+    quay = closed_loop.build(cfg).plant.quay
+    return quay, quay.contact
+
+
+def test_contacts_on_a_finite_wall(hull):
+    # the hull hangs over the ends of an 8 m wall (vertices outside the segment); side-on poses
+    # (the transom's two vertices at one s), and a vessel yawed across the wall
+    quay, model = _quay({"quay.length": 8.0})
+    rng = np.random.default_rng(11)
+    n_partial = 0
+    for k in range(400):
+        N = 2.78 + float(rng.normal(0.0, 0.05))
+        E = 5.0 + float(rng.uniform(-5.5, 5.5))
+        psi = math.radians(90.0) if k % 4 == 0 else math.radians(90.0) + float(rng.normal(0.0, 0.6))
+        cp, sp = math.cos(psi), math.sin(psi)
+        ref = _reference_contacts(model, quay, 0, N, E, cp, sp)
+        assert model._contacts_at(quay, 0, N, E, cp, sp) == ref
+        pts = model._points(quay, 0, N, E, cp, sp)[0]
+        n_partial += any(not -4.0 <= q[0] <= 4.0 for q in pts) and ref[3] is not None
+    assert n_partial > 20
+
+
+def test_contacts_with_fenders_at_vertices_and_near_zero():
+    # listed fenders: three exactly at a vertex's along-wall position at the test pose, and
+    # positions at and next to s = 0 (duplicated too), where the differences s - s_f get tiny
+    quay0, model0 = _quay({})
+    N, E, psi = 2.78, 5.0, math.radians(93.0)
+    cp, sp = math.cos(psi), math.sin(psi)
+    pts = model0._points(quay0, 0, N, E, cp, sp)[0]
+    at_vertex = [pts[k][0] for k in (3, 10, 15)]
+    fenders = at_vertex + [0.0, 1e-200, -1e-200, 5e-324, 0.5, 0.5]
+    quay, model = _quay({"quay.fenders": fenders})
+    assert sorted(quay._hull_fenders[0][1]) == sorted(fenders)
+    rng = np.random.default_rng(2)
+    poses = [(N, E, psi), (N, E - pts[7][0], psi)]       # vertex 7 at s = 0 exactly
+    poses += [(N + float(rng.normal(0, 0.03)), E + float(rng.normal(0, 0.5)), psi + float(rng.normal(0, 0.3)))
+              for _ in range(200)]
+    hits = 0
+    for N1, E1, psi1 in poses:
+        cp1, sp1 = math.cos(psi1), math.sin(psi1)
+        ref = _reference_contacts(model, quay, 0, N1, E1, cp1, sp1)
+        assert model._contacts_at(quay, 0, N1, E1, cp1, sp1) == ref
+        hits += sum(q[0] == "fender" for q in ref[0])
+    assert hits > 200
+
+
+def test_memo_keeps_the_last_poses(hull):
+    from docking.contact.hull import MEMO_POSES
+    quay, model, berth = hull
+    N, E, psi = berth
+    cp, sp = math.cos(psi), math.sin(psi)
+    quay._hull_memo[0] = None
+    Ns = [N + 1e-3 * k for k in range(MEMO_POSES + 1)]
+    first = [model._contacts(quay, 0, Nk, E, cp, sp) for Nk in Ns[:MEMO_POSES]]
+    # every one of the last MEMO_POSES poses is kept ...
+    assert all(model._contacts(quay, 0, Nk, E, cp, sp) is r for Nk, r in zip(Ns, first))
+    model._contacts(quay, 0, Ns[-1], E, cp, sp)
+    # ... and the oldest is dropped for a new one
+    again = model._contacts(quay, 0, Ns[0], E, cp, sp)
+    assert again is not first[0] and again == first[0] == _reference_contacts(model, quay, 0, Ns[0], E, cp, sp)
+    assert model._contacts(quay, 0, Ns[2], E, cp, sp) is first[2]
