@@ -74,7 +74,8 @@ FENDER_PITCH = 0.15
 #: Poses per wall kept by the contact-point memo (:meth:`HullContact._contacts`): the hybrid
 #: solver's default ``event_scan`` (4 guard samples inside a step), the step's end and one more.
 MEMO_POSES = 6
-#: A margin far below any along-wall distance and with a square far above the smallest float.
+#: Along-wall margin of the edge filter in :meth:`HullContact._contacts_at` [m]: far below any
+#: distance that matters, and its square (1e-300) is still a normal float, so no product underflows.
 TINY = 1e-150
 
 
@@ -224,10 +225,11 @@ class HullContact(ContactModel):
             pn = ps[1:]
             pn.append(ps[0])
             edges = None
-            if len(fenders) > 2:
+            if len(fenders) > 2:                             # (for one or two it costs more than it saves)
                 # only the edges that can cross a fender's line: an edge entirely short of the
                 # first fender by more than TINY (or past the last one) has (s1 - sf) * (s2 - sf)
-                # > TINY**2 > 0 for every fender (rounding is monotone), as has one with s1 == s2
+                # > TINY**2 > 0 for every fender (rounding is monotone), and one with s1 == s2 is
+                # skipped for every fender too
                 f0, f1 = fenders[0], fenders[-1]
                 edges = [(k, s1, s2) for k, s1, s2 in zip(range(n), ss, sn) if s1 != s2 and not (
                     f0 - s1 > TINY and f0 - s2 > TINY or s1 - f1 > TINY and s2 - f1 > TINY)]
