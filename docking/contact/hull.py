@@ -71,6 +71,12 @@ __all__ = ["HullContact", "HULL", "hull_contact_points"]
 QUAY_STIFFNESS_FACTOR = 100.0
 #: Default fender pitch as a fraction of L_oa (PIANC 2002 WG33 4.4 rule of thumb, verify).
 FENDER_PITCH = 0.15
+#: Poses per wall kept by the contact-point memo (:meth:`HullContact._contacts`): the hybrid
+#: solver's default ``event_scan`` (4 guard samples inside a step), the step's end and one more.
+MEMO_POSES = 6
+#: Along-wall margin of the edge filter in :meth:`HullContact._contacts_at` [m]: far below any
+#: distance that matters, and its square (1e-300) is still a normal float, so no product underflows.
+TINY = 1e-150
 
 
 def _wall_frame(quay, i, N, E, cp, sp):
@@ -142,7 +148,7 @@ class HullContact(ContactModel):
                 off = (a + d / 2.0) if math.isfinite(a) else ((b - d / 2.0) if math.isfinite(b) else d / 2.0)
                 quay._hull_fenders.append(("lattice", (off, d, a, b)))
         quay._hull_stored = [0.0] * quay.n_walls
-        quay._hull_memo = [None] * quay.n_walls          # _contacts at the last pose of each wall
+        quay._hull_memo = [None] * quay.n_walls          # _contacts at the last poses of each wall
 
     # -- geometry --------------------------------------------------------------------------------
     def _points(self, quay, i, N, E, cp, sp):
@@ -155,7 +161,8 @@ class HullContact(ContactModel):
         if kind == "list":
             return [f for f in data if smin <= f <= smax]
         off, d, a, b = data
-        lo, hi = max(smin, a), min(smax, b)
+        lo = a if a > smin else smin                 # max(smin, a), min(smax, b)
+        hi = b if b < smax else smax
         if lo > hi:
             return []
         k0, k1 = math.ceil((lo - off) / d), math.floor((hi - off) / d)
@@ -166,55 +173,80 @@ class HullContact(ContactModel):
         compression) or "quay" (depth = p - h, a vertex past the solid quay), and (c, s), the
         hull's deepest in-segment vertex p (or None).
 
-        Kept for the last pose of each wall (``quay._hull_memo``): a guard call evaluates the
-        contact load (:meth:`wall_flow`) and then the transitions (:meth:`measure`) at the same
-        pose, and the solver asks for the flow map and the guards at the same state. The result
-        is a function of ``(i, N, E, cp, sp)`` and of the quay's configuration alone, so it is
-        reused only for exactly those floats (and the same configuration, set by
-        :meth:`configure`, which clears the memo); callers do not modify it.
+        Kept for the last :data:`MEMO_POSES` poses of each wall (``quay._hull_memo``): a guard
+        call evaluates the contact load (:meth:`wall_flow`) and then the transitions
+        (:meth:`measure`) at the same pose, and the solver evaluates the guards at the end state
+        of a step, whose flow map it evaluated (the step's last stage) before the guards at the
+        step's interior scan points. The result is a function of ``(i, N, E, cp, sp)`` and of
+        the quay's configuration alone, so it is reused only for exactly those floats (and the
+        same configuration, set by :meth:`configure`, which clears the memo); callers do not
+        modify it.
         """
         memo = getattr(quay, "_hull_memo", None)
         if memo is None:
             return self._contacts_at(quay, i, N, E, cp, sp)
         key = (N, E, cp, sp, quay.fender_projection)
-        hit = memo[i]
-        if hit is not None and hit[0] == key:
-            return hit[1]
+        kept = memo[i]
+        if kept is None:
+            kept = memo[i] = []
+        else:
+            for k, res in reversed(kept):                # newest first
+                if k == key:
+                    return res
         res = self._contacts_at(quay, i, N, E, cp, sp)
-        memo[i] = (key, res)
+        if len(kept) == MEMO_POSES:
+            del kept[0]
+        kept.append((key, res))
         return res
 
     def _contacts_at(self, quay, i, N, E, cp, sp):
         """:meth:`_contacts`, computed."""
-        pts, c, s = self._points(quay, i, N, E, cp, sp)
-        a, b = quay.walls[i].extent
-        out = []
-        deepest = None
-        h = quay.fender_projection
-        for sj, pj, x, y in pts:
-            if a <= sj <= b:
-                if deepest is None or pj > deepest:
-                    deepest = pj
-                if pj > h:
-                    out.append(("quay", pj - h, x, y))
-        ss = [q[0] for q in pts]
+        c, s, p0, s0 = _wall_frame(quay, i, N, E, cp, sp)
+        hull = quay._hull_pts
+        ss = [s0 - x * s + y * c for x, y in hull]           # the (s, p) of _points
+        ps = [p0 + x * c + y * s for x, y in hull]
         smin = min(ss)
         smax = max(ss)
-        n = len(pts)
+        a, b = quay.walls[i].extent
+        if a <= smin and smax <= b:                          # the whole hull is within the segment
+            pin, hin = ps, hull
+        else:
+            pin = [pj for sj, pj in zip(ss, ps) if a <= sj <= b]
+            hin = [q for sj, q in zip(ss, hull) if a <= sj <= b]
+        deepest = max(pin) if pin else None
+        h = quay.fender_projection
+        # no in-segment vertex is deeper than the deepest one
+        out = [("quay", pj - h, x, y) for pj, (x, y) in zip(pin, hin) if pj > h] if pin and deepest > h else []
         fenders = self._fender_positions(quay, i, smin, smax)
         if fenders:
-            edges = [(pts[k], pts[(k + 1) % n]) for k in range(n)]
-        for sf in fenders:
-            best = None
-            for (s1, p1, x1, y1), (s2, p2, x2, y2) in edges:
-                if (s1 - sf) * (s2 - sf) > 0.0 or s1 == s2:
-                    continue
-                f = (sf - s1) / (s2 - s1)
-                pf = p1 + f * (p2 - p1)
-                if best is None or pf > best[0]:
-                    best = (pf, x1 + f * (x2 - x1), y1 + f * (y2 - y1))
-            if best is not None:
-                out.append(("fender", best[0], best[1], best[2]))
+            n = len(hull)
+            sn = ss[1:]                                      # edge k runs from vertex k to k + 1 (mod n)
+            sn.append(ss[0])
+            pn = ps[1:]
+            pn.append(ps[0])
+            edges = None
+            if len(fenders) > 2:                             # (for one or two it costs more than it saves)
+                # only the edges that can cross a fender's line: an edge entirely short of the
+                # first fender by more than TINY (or past the last one) has (s1 - sf) * (s2 - sf)
+                # > TINY**2 > 0 for every fender (rounding is monotone), and one with s1 == s2 is
+                # skipped for every fender too
+                f0, f1 = fenders[0], fenders[-1]
+                edges = [(k, s1, s2) for k, s1, s2 in zip(range(n), ss, sn) if s1 != s2 and not (
+                    f0 - s1 > TINY and f0 - s2 > TINY or s1 - f1 > TINY and s2 - f1 > TINY)]
+            for sf in fenders:
+                best = None
+                for k, s1, s2 in zip(range(n), ss, sn) if edges is None else edges:
+                    if (s1 - sf) * (s2 - sf) > 0.0 or s1 == s2:
+                        continue
+                    f = (sf - s1) / (s2 - s1)
+                    p1 = ps[k]
+                    pf = p1 + f * (pn[k] - p1)
+                    if best is None or pf > best:
+                        best, kb, fb = pf, k, f
+                if best is not None:
+                    x1, y1 = hull[kb]
+                    x2, y2 = hull[kb + 1 if kb + 1 < n else 0]
+                    out.append(("fender", best, x1 + fb * (x2 - x1), y1 + fb * (y2 - y1)))
         return out, c, s, deepest
 
     def measure(self, quay, i, N, E, cp, sp):
@@ -248,24 +280,27 @@ class HullContact(ContactModel):
         X = Y = Nm = 0.0
         Fn = xm = ym = 0.0
         diss = stored = 0.0
+        spring, spring_energy, cf = quay.spring, quay.spring_energy, quay.damping
+        kq, cq = quay.quay_stiffness, quay.quay_damping
         for kind, d, x, y in contacts:
+            fender = kind == "fender"
+            if fender and d <= 0.0:
+                continue
             g3 = x * s - y * c
             w = c * u + s * v + g3 * r
-            if kind == "fender":
-                if d <= 0.0:
-                    continue
-                Fs = quay.spring(d)
-                F = Fs + quay.damping * w
-                stored += quay.spring_energy(d)
-                cd = quay.damping
+            if fender:
+                Fs = spring(d)
+                F = Fs + cf * w
+                stored += spring_energy(d)
+                cd = cf
             else:
-                F = quay.quay_stiffness * d + quay.quay_damping * w
-                stored += 0.5 * quay.quay_stiffness * d * d
-                cd = quay.quay_damping
+                F = kq * d + cq * w
+                stored += 0.5 * kq * d * d
+                cd = cq
             if F <= 0.0:
                 # a fender cannot pull: its face lets go of the receding hull and relaxes through
                 # its own damper, dissipating the spring energy released as delta falls
-                if kind == "fender" and w < 0.0:
+                if fender and w < 0.0:
                     diss -= Fs * w
                 continue
             diss += cd * w * w
@@ -278,9 +313,10 @@ class HullContact(ContactModel):
         quay._hull_stored[i] = stored
         # friction: solved jointly for every wall in contact once the last of them is reached
         # (two sticking walls of a corner are coupled through M^-1)
-        first = not any(z[4 * k] > 0.5 for k in range(i))
-        last = not any(z[4 * k] > 0.5 for k in range(i + 1, quay.n_walls))
-        if first:
+        for k in range(i):
+            if z[4 * k] > 0.5:
+                break
+        else:                                       # the first wall in contact
             quay._hull_pending = []
         zdot[4 * i + 2] = diss
         if Fn > 0.0 and quay.friction_static > 0.0:
@@ -289,8 +325,12 @@ class HullContact(ContactModel):
             t3 = xm * c + ym * s
             quay._hull_pending.append((i, Fn, c, s, t3, xm, ym, X, Y, Nm))
         extra = (0.0, 0.0, 0.0)
-        if last and quay._hull_pending:
-            extra = self._friction(quay, quay._hull_pending, u, v, r, zdot)
+        for k in range(i + 1, quay.n_walls):
+            if z[4 * k] > 0.5:
+                break
+        else:                                       # the last wall in contact
+            if quay._hull_pending:
+                extra = self._friction(quay, quay._hull_pending, u, v, r, zdot)
         X, Y, Nm = X + extra[0], Y + extra[1], Nm + extra[2]
         if Fn <= 0.0:
             if extra != (0.0, 0.0, 0.0):
