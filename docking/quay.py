@@ -536,15 +536,8 @@ class Quay:
                 if not one:
                     rows.append((i, c, s, g3, b, dx, dy, dn, m0, m1, m2, vt, sig))
             if one:
-                L = b / (c * m0 + s * m1 + g3 * m2)
-                cx -= L * dx
-                cy -= L * dy
-                cn -= L * dn
-                lam[i] = L
-                if mu > 0.0:
-                    zdot[4 * i + 2] = mu * abs(L) * sig * vt
-                return cx, cy, cn, fx, fy, fn, lam, zdot
-            if len(rows) == 2:
+                loads = ((i, b / (c * m0 + s * m1 + g3 * m2), dx, dy, dn, vt, sig),)
+            elif len(rows) == 2:
                 r0, r1 = rows
                 A00 = r0[1] * r0[8] + r0[2] * r0[9] + r0[3] * r0[10]
                 A01 = r0[1] * r1[8] + r0[2] * r1[9] + r0[3] * r1[10]
@@ -555,8 +548,9 @@ class Quay:
             else:
                 A = np.array([[ra[1] * rb[8] + ra[2] * rb[9] + ra[3] * rb[10] for rb in rows] for ra in rows])
                 lams = tuple(np.linalg.lstsq(A, np.array([ra[4] for ra in rows]), rcond=None)[0].tolist())
-            for row, L in zip(rows, lams):
-                i, dx, dy, dn, vt, sig = row[0], row[5], row[6], row[7], row[11], row[12]
+            if not one:
+                loads = [(row[0], L, row[5], row[6], row[7], row[11], row[12]) for row, L in zip(rows, lams)]
+            for i, L, dx, dy, dn, vt, sig in loads:
                 cx -= L * dx
                 cy -= L * dy
                 cn -= L * dn
