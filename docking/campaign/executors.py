@@ -267,27 +267,30 @@ def dask_client(scheduler=None, dask_local=None):
     return own[-1], own
 
 
-def _run_dask(todo, run_fn, base, scheduler, dask_local, handle, bar):
+def _run_dask(todo, run_fn, base, scheduler, dask_local, handle, bar, group=None):
+    """Every job (a point, or with ``group`` a group of points, :func:`_groups`) one Dask future."""
     client, own = dask_client(scheduler, dask_local)
     from distributed import as_completed
     try:
         if bar is not None and getattr(client, "dashboard_link", None):
             bar.write(f"Dask dashboard: {client.dashboard_link}")
         tag = uuid.uuid4().hex[:8]
-        futs = client.map(_execute, [t for _, t in todo], run_fn=run_fn, base=base, pure=False,
-                          key=[f"docking-run-{k[:16]}-{tag}" for k, _ in todo])
-        by_key = {f.key: item for f, item in zip(futs, todo)}
+        jobs = _groups(todo, group)
+        futs = client.map(_execute_group, [[t for _, t in g] for g in jobs], run_fn=run_fn, base=base, pure=False,
+                          key=[f"docking-run-{g[0][0][:16]}-{len(g)}-{tag}" for g in jobs])
+        by_key = {f.key: g for f, g in zip(futs, jobs)}
         try:
             for fut in as_completed(futs):
-                k, t = by_key.pop(fut.key)
+                g = by_key.pop(fut.key)
                 try:
-                    rec = fut.result()
+                    recs = fut.result()
                 except cf.CancelledError:                  # pragma: no cover
                     continue
                 except Exception as exc:                   # KilledWorker, (de)serialisation errors
-                    rec = _error_record(exc)
+                    recs = [_error_record(exc)] * len(g)
                 fut.release()
-                handle(k, t, rec)
+                for (k, t), rec in zip(g, recs):
+                    handle(k, t, rec)
         except BaseException:
             client.cancel([f for f in futs if f.key in by_key])
             raise

@@ -107,13 +107,13 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
         Start method of local worker processes (default ``"spawn"``: safe with threads in
         this process, same on every OS).
     group : callable, optional
-        ``group(overrides) -> hashable or None``. Local processes only: the points to run with
+        ``group(overrides) -> hashable or None``. Local processes and Dask: the points to run with
         one value (not None) go to one worker as one job, run one after the other (at most
         :data:`docking.campaign.executors.MAX_GROUP` per job), so that what a run function keeps
         in its process between runs serves all of them (the envelope groups the methods of one
         wind point, :func:`docking.envelope.fast.departure_group`). The group's records are
         written when the whole job ends; an interrupted job's finished runs are not saved.
-        In-process (``workers=0``) and on Dask every point stays its own job.
+        In-process (``workers=0``) every point stays its own job.
 
     Returns
     -------
@@ -210,7 +210,7 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
             if not todo:
                 pass
             elif scheduler is not None or dask_local is not None:
-                _run_dask(claim(todo), run_fn, base, scheduler, dask_local, handle, bar)
+                _run_dask(claim(todo), run_fn, base, scheduler, dask_local, handle, bar, group=group)
             elif workers == 0:
                 for i in range(0, len(todo), 8):                  # claim 8 at a time
                     for k, t in claim(todo[i:i + 8]):

@@ -90,3 +90,18 @@ def test_the_envelope_groups_the_methods_of_one_wind_point(tmp_path, monkeypatch
     with pytest.raises(Stop):
         envelope("s2_unb1_reset05", [0], "UNB1:0.5", db=tmp_path / "f.db", workers=0, quasi=False, run_fn=fake_run)
     assert seen["group"] is None
+
+
+def test_a_group_is_one_dask_job(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    log = tmp_path / "calls.log"
+    monkeypatch.setenv(LOG_ENV, str(log))
+    tasks = [{"wind.speed": float(v), "unberthing.method": m} for v in range(4) for m in ("UNB1", "UNB2", "X")]
+    summ = run_tasks(tasks, tmp_path / "k.db", base="s2_unb2_sw1", run_fn=fake_run, dask_local=2, progress=False,
+                     group=lambda t: t["wind.speed"], validate=False)
+    assert summ.done == len(tasks) and summ.errored == 0
+    pids = defaultdict(set)
+    for pid, line in _pid_log(log):
+        pids[json.loads(line)["wind.speed"]].add(pid)
+    assert sorted(pids) == [0.0, 1.0, 2.0, 3.0] and all(len(p) == 1 for p in pids.values())
+    assert len(load_results(tmp_path / "k.db")) == len(tasks)
