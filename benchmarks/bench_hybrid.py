@@ -5,7 +5,8 @@ form, and our overhead as a ratio to the baseline measured in the same run (the 
 interleaved and the best of ``--repeat`` kept, so a busy machine moves both alike). Then
 two cases of issue 8: a long-horizon sampled-data loop (1 kHz on t_span=(0, 1e9), which
 used to end ZENO at t = 0.05) and grazing contacts (a tangential touch and a thin jump set
-crossed inside one step, which step-end checks miss).
+crossed inside one step, which step-end checks miss). Last, the solver's own cost per step
+(CPU, beside a bare scipy RK45 loop, on a 48-dimensional linear flow).
 
     python benchmarks/bench_hybrid.py [--jumps 1000] [--repeat 5]
 """
@@ -98,6 +99,39 @@ def grazing_cases():
     return out
 
 
+def step_overhead_case(repeat, n=48, t_end=200.0):
+    """CPU us per step of a bare scipy RK45 loop and of hybrid.solve (no guard; a constant guard that is
+    sampled at every scan point) on x' = A x in n dimensions, max_step=0.1 (2001 steps): the solver's own
+    per-step cost is the difference."""
+    from scipy.integrate import RK45
+    A = -np.eye(n) + 0.1 * np.random.default_rng(0).standard_normal((n, n))
+    x0 = np.ones(n)
+    free = hybrid.HybridSystem(lambda x: A @ x, lambda x: x)
+    guarded = hybrid.HybridSystem(lambda x: A @ x, lambda x: x, flow_set=hybrid.Sublevel(lambda x: -1.0),
+                                  jump_set=hybrid.Sublevel(lambda x: 1.0))
+
+    def bare():
+        s = RK45(lambda t, y: A @ y, 0.0, x0, t_end, rtol=1e-6, atol=1e-9, max_step=0.1)
+        k = 0
+        while s.status == "running":
+            s.step()
+            k += 1
+        return k
+
+    def solve(H):
+        return lambda: hybrid.solve(H, x0, (0.0, t_end), rtol=1e-6, atol=1e-9, max_step=0.1).nsteps
+
+    rows = [("bare scipy RK45 loop", bare), ("hybrid.solve, no guard", solve(free)),
+            ("hybrid.solve, constant guard", solve(guarded))]
+    best = [np.inf] * len(rows)
+    for _ in range(repeat):
+        for k, (_, fn) in enumerate(rows):
+            t0 = time.process_time()
+            steps = fn()
+            best[k] = min(best[k], (time.process_time() - t0) / steps)
+    return [(name, 1e6 * b, 1e6 * (b - best[0])) for (name, _), b in zip(rows, best)]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jumps", type=int, default=1000)
@@ -120,6 +154,9 @@ def main():
     print("\ngrazing (default settings)                jumps  event_scan=0  expected  wall s   t_jump")
     for name, found, blind, exp, wall, tj in grazing_cases():
         print(f"{name:40s} {found:6d} {blind:13d} {exp:9d} {wall:7.4f}   {tj}")
+    print(f"\nper-step cost, x' = A x, n = 48, max_step 0.1, CPU best of {a.repeat}   us/step  over bare")
+    for name, us, over in step_overhead_case(a.repeat):
+        print(f"{name:52s} {us:8.1f} {over:10.1f}")
 
 
 if __name__ == "__main__":
