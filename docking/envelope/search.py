@@ -280,8 +280,12 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
             # the same wind for several methods one after another: a worker that runs two of them
             # shares their simulation up to departure (docking.envelope.fast, departure prefix)
             order = sorted(range(len(tasks)), key=lambda i: _wind_key(tasks[i]))
-            tasks, owner = [tasks[i] for i in order], [owner[i] for i in order]
-            res = runner(tasks)
+            sent = runner([tasks[i] for i in order])
+            res = [None] * len(tasks)
+            for i, row in zip(order, sent):
+                res[i] = row
+            # aggregate in task order (a point's seeds as tasks_at lists them): the reported criterion
+            # and text of a point do not depend on the order the runs were sent in
             acc = {}
             for p, row in zip(owner, res):
                 acc.setdefault(p, []).append(_op_verdict(row, op.judged))

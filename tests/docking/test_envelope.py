@@ -203,3 +203,20 @@ def test_cli_bad_method_exits_2(tmp_path, capsys):
     rc = cli.main(["envelope", "--methods", "UNB1:0.5,UNB9", "--out", str(tmp_path), "--workers", "0"])
     assert rc == 2
     assert "methods[1]" in capsys.readouterr().err
+
+
+def seed_text_run(scenario, overrides):
+    """Fails for gust seeds >= 2 above 1 m/s, the failure text naming the seed."""
+    seed = int(overrides.get("wind.seed", 0))
+    ok = float(overrides["wind.speed"]) <= 1.0 or seed < 2
+    return {"success": ok, "termination": "T_END", "metrics": {}, "jumps": 0,
+            "failed_criterion": None if ok else "clear_within", "failure": None if ok else f"seed {seed}"}
+
+
+def test_reported_failure_is_the_first_failing_seed_in_seed_order(tmp_path):
+    # the runs are sent sorted by wind (text order of the seed: "10" before "2"); the point's report
+    # is made in seed order, so it names seed 2, the first that fails
+    res = envelope(BASE, [90], "UNB1:0.5", speeds=(0.0, 4.0), tol=4.0, seeds=12, quantile=0.5,
+                   db=tmp_path / "s.db", workers=0, run_fn=seed_text_run, quasi=False, check_below=0)
+    r = res.row("UNB1:0.5", 90)
+    assert r.first_fail == 4.0 and r.failure == "seed 2"
