@@ -94,15 +94,6 @@ def _matrix3(field, m):
     return tuple(tuple(row) for row in check_matrix3(field, m).tolist())
 
 
-def _mv(m, x0, x1, x2):
-    a, b, c = m
-    return (
-        a[0] * x0 + a[1] * x1 + a[2] * x2,
-        b[0] * x0 + b[1] * x1 + b[2] * x2,
-        c[0] * x0 + c[1] * x1 + c[2] * x2,
-    )
-
-
 # ---------------------------------------------------------------------------
 # DP: PID with reference feed-forward, (2.14)-(2.18), (4.1)
 # ---------------------------------------------------------------------------
@@ -272,8 +263,8 @@ def dp_terms_flat(gains, y, x, feedforward=True):
     # integral, rotated into the body frame
     zx = c * z0 + s * z1
     zy = -s * z0 + c * z1
-    # the products Kp e~, Kd nu~, Ki R^T z, M nu_d', D nu_d written out (the same sums as _mv, in the
-    # same order: this is the closed loop's hottest function)
+    # the products Kp e~, Kd nu~, Ki R^T z, M nu_d', D nu_d written out (each row a[0] x0 + a[1] x1 +
+    # a[2] x2, in that order: this is the closed loop's hottest function)
     (p0, p1, p2, p3, p4, p5, p6, p7, p8, d0, d1, d2, d3, d4, d5, d6, d7, d8,
      i0, i1, i2, i3, i4, i5, i6, i7, i8, m0, m1, m2, m3, m4, m5, m6, m7, m8,
      q0, q1, q2, q3, q4, q5, q6, q7, q8) = gains._flat

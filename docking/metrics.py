@@ -331,10 +331,10 @@ def _max_penetration(loop, sol, S, dist_fn):
                               & (np.maximum(pen[:-1, i], pen[1:, i]) > -1e-3))
         for k in turn:
             jk = int(j[k])
-            seg = at.get(jk)
-            if seg is None:
+            if jk not in at:               # each segment once (None: no dense output, skipped)
                 seg = sol.segment(jk)
-                seg = at[jk] = _state_at(seg) if seg.dense is not None else None
+                at[jk] = _state_at(seg) if seg.dense is not None else None
+            seg = at[jk]
             if seg is None:
                 continue
 
