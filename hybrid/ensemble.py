@@ -203,15 +203,19 @@ def _call_guard(fn, what, X, t, j, p, members, atoms=False):
         out = fn(X, t, j, p)
     except Exception as exc:  # noqa: BLE001
         raise _note(exc, what, members, t)
-    want = f"({m},) (one value per member)" + (f" or ({m}, k) (k parts of a union)" if atoms else "")
     try:
         out = np.asarray(out, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{what} must return an array of shape {want}; it returned "
+        raise TypeError(f"{what} must return an array of shape {_guard_shapes(m, atoms)}; it returned "
                         f"{type(out).__name__} {out!r:.80}") from None
     if out.shape != (m,) and not (atoms and out.ndim == 2 and out.shape[0] == m and out.shape[1] >= 1):
-        raise ValueError(f"{what} returned shape {out.shape} for {m} member(s); expected {want}")
+        raise ValueError(f"{what} returned shape {out.shape} for {m} member(s); expected {_guard_shapes(m, atoms)}")
     return out
+
+
+def _guard_shapes(m, atoms):
+    """The shapes a guard may return, in words (for the error messages of :func:`_call_guard`)."""
+    return f"({m},) (one value per member)" + (f" or ({m}, k) (k parts of a union)" if atoms else "")
 
 
 def _rms(a):
@@ -923,10 +927,7 @@ class _SegmentDense:
         tt = np.atleast_1d(t).ravel()
         k = np.clip(np.searchsorted(self.ts, tt, side="right") - 1, 0, len(self.c) - 1)
         c, n = self.c[k], self.n
-        th = ((tt - c[:, 0]) / c[:, 1])[:, None]
-        s = 1.0 - th
-        r1, r2, r3, r4, r5 = (c[:, 2 + i * n:2 + (i + 1) * n] for i in range(5))
-        y = r1 + th * (r2 + s * (r3 + th * (r4 + s * r5)))
+        y = _Dense(c[:, 0], c[:, 1], *(c[:, 2 + i * n:2 + (i + 1) * n] for i in range(5))).at_t(tt)
         return y[0] if t.ndim == 0 else y.T
 
 
@@ -969,7 +970,9 @@ class _Dense:
 
 
 def _illinois(g, a, b, ga, gb, crossed, tol=np.inf):
-    """Vectorised ``hybrid.solver._illinois``: the crossing of ``g`` in ``(a, b]`` per row.
+    """The crossing of ``g`` in ``(a, b]`` per row, by regula falsi with Dekker's rule and
+    Anderson-Bjorck scaling (module docstring); the vectorised counterpart of
+    ``hybrid.solver._illinois``, whose contract (``crossed``, ``tol``) it keeps.
 
     ``g(s)`` evaluates every row at its time ``s[row]`` (rows already converged are evaluated
     too and ignored: fewer array operations than selecting the open rows each time). Each row

@@ -1,6 +1,7 @@
 """hybrid.solve_ensemble: members in lockstep against closed forms and against hybrid.solve one by one."""
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -300,8 +301,8 @@ def test_user_exception_carries_a_note():
     with pytest.raises(RuntimeError, match="boom") as info:
         hybrid.solve_ensemble(S, [[1.0]], (0, 1))
     notes = getattr(info.value, "__notes__", None)
-    if notes is not None:                       # PEP 678 (Python >= 3.11)
-        assert any("flow_map" in n and "members [0]" in n for n in notes), notes
+    if sys.version_info >= (3, 11):             # PEP 678: the note must be there
+        assert notes and any("flow_map" in n and "members [0]" in n for n in notes), notes
 
 
 def test_last_sliver_before_t_end_and_infinite_horizon():
