@@ -25,12 +25,13 @@ def _log(overrides):
             os.close(fd)
 
 
-def logged_calls(path):
-    """The overrides of every logged call, as a list of dicts."""
+def logged_calls(path, with_pid=False):
+    """The overrides of every logged call, as a list of dicts (``with_pid``: ``(pid, dict)`` pairs)."""
     if not os.path.exists(path):
         return []
     with open(path) as f:
-        return [json.loads(line.split(" ", 1)[1]) for line in f if line.strip()]
+        calls = [line.split(" ", 1) for line in f if line.strip()]
+    return [(int(pid), json.loads(ov)) if with_pid else json.loads(ov) for pid, ov in calls]
 
 
 def _result(scenario, overrides):

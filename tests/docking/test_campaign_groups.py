@@ -1,18 +1,12 @@
 """run_tasks(group=): the points of one group run in one worker, one after the other."""
 
-import json
 from collections import defaultdict
 
 import pytest
 
 from docking.campaign import load_results, run_tasks
 from docking.campaign.executors import MAX_GROUP, _groups
-from tests.docking.campaign_fakes import LOG_ENV, dying_run, fake_run
-
-
-def _pid_log(path):
-    with open(path) as f:
-        return [(int(line.split(" ", 1)[0]), line.split(" ", 1)[1]) for line in f if line.strip()]
+from tests.docking.campaign_fakes import LOG_ENV, dying_run, fake_run, logged_calls
 
 
 def test_groups_keep_first_seen_order_cut_long_groups_and_leave_none_alone():
@@ -33,8 +27,8 @@ def test_a_group_runs_in_one_worker_and_every_record_is_stored(tmp_path, monkeyp
                      group=lambda t: t["wind.speed"])
     assert summ.done == len(tasks) and summ.errored == 0
     pids = defaultdict(set)
-    for pid, line in _pid_log(log):
-        pids[line.split('"wind.speed": ')[1].split("}")[0]].add(pid)
+    for pid, ov in logged_calls(log, with_pid=True):
+        pids[ov["wind.speed"]].add(pid)
     assert len(pids) == 6 and all(len(p) == 1 for p in pids.values())
     # the records are those of ungrouped runs
     db2 = tmp_path / "u.db"
@@ -55,7 +49,7 @@ def test_a_run_that_kills_its_worker_costs_its_group_one_attempt_only(tmp_path, 
     assert summ.done == 3
     assert rows["UNB1"]["status"] == "ok" and rows["X"]["status"] == "ok"
     assert rows["UNB2"]["status"] == "error" and rows["UNB2"]["error_type"] == "WorkerDied"
-    calls = [json.loads(line)["unberthing.method"] for _, line in _pid_log(log)]
+    calls = [ov["unberthing.method"] for ov in logged_calls(log)]
     # the killer ran 3 times (_MAX_WORKER_DEATHS); its group mates, alone after the first death, are done
     assert calls.count("UNB2") == 3
     assert calls.count("UNB1") >= 1 and calls.count("X") >= 1
@@ -101,7 +95,7 @@ def test_a_group_is_one_dask_job(tmp_path, monkeypatch):
                      group=lambda t: t["wind.speed"], validate=False)
     assert summ.done == len(tasks) and summ.errored == 0
     pids = defaultdict(set)
-    for pid, line in _pid_log(log):
-        pids[json.loads(line)["wind.speed"]].add(pid)
+    for pid, ov in logged_calls(log, with_pid=True):
+        pids[ov["wind.speed"]].add(pid)
     assert sorted(pids) == [0.0, 1.0, 2.0, 3.0] and all(len(p) == 1 for p in pids.values())
     assert len(load_results(tmp_path / "k.db")) == len(tasks)
