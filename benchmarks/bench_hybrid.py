@@ -119,7 +119,9 @@ def step_overhead_case(repeat, n=48, t_end=200.0):
         return k
 
     def solve(H):
-        return lambda: hybrid.solve(H, x0, (0.0, t_end), rtol=1e-6, atol=1e-9, max_step=0.1).nsteps
+        # no dense output kept, as the bare loop keeps none (the guarded run still builds it to scan)
+        return lambda: hybrid.solve(H, x0, (0.0, t_end), rtol=1e-6, atol=1e-9, max_step=0.1,
+                                    dense_output=False).nsteps
 
     rows = [("bare scipy RK45 loop", bare), ("hybrid.solve, no guard", solve(free)),
             ("hybrid.solve, constant guard", solve(guarded))]
