@@ -102,9 +102,9 @@ def main():
           f"plant flow map {us_plant:.1f} us per evaluation (target < 10 us)")
     print(f"median real-time factor over the thesis cases: {np.median(rows):.0f} x")
     print()
-    accuracy(rep)
+    ref = accuracy(rep)
     print()
-    solver_levers(rep)
+    solver_levers(rep, ref=ref)
 
 
 #: metrics compared with the tight-tolerance reference (switch times and the judged values)
@@ -124,14 +124,17 @@ def _deviations(m, mr):
     return out
 
 
-def solver_levers(rep=3, name="s2_unb2_sw1_ff"):
+def solver_levers(rep=3, name="s2_unb2_sw1_ff", ref=None):
     """Solver settings weighed for the 50 ms target (issue 12): CPU time against the scenario's
-    default in the same run, and the deviation from an rtol 1e-10 reference."""
+    default in the same run, and the deviation from an rtol 1e-10 reference (``ref``: the
+    ``(loop, reference metrics)`` :func:`accuracy` returns for ``name``, else solved here)."""
     from docking import metrics
     cfg = scenario.load(name)
-    loop = closed_loop.build(cfg)
-    ref = loop.solve(rtol=1e-10, atol=1e-12)
-    mr = metrics.compute(loop, ref)
+    if ref is None:
+        loop = closed_loop.build(cfg)
+        mr = metrics.compute(loop, loop.solve(rtol=1e-10, atol=1e-12))
+    else:
+        loop, mr = ref
     names = loop.state_names
     thrust = [names.index(f"plant.tau_{c}") for c in "XYN"]
     atol_thrust = np.full(len(names), float(cfg["sim"]["atol"]))
@@ -166,7 +169,8 @@ def solver_levers(rep=3, name="s2_unb2_sw1_ff"):
 
 
 def accuracy(rep=3, name="s2_unb2_sw1_ff"):
-    """One 400 s thesis case at the scenario's tolerance vs a tight-tolerance reference (issue 12)."""
+    """One 400 s thesis case at the scenario's tolerance vs a tight-tolerance reference (issue 12).
+    Returns ``(loop, reference metrics)`` for :func:`solver_levers`."""
     from docking import metrics
     cfg = scenario.load(name)
     loop, sol, wall = timed_solve(cfg, rep)
@@ -191,6 +195,7 @@ def accuracy(rep=3, name="s2_unb2_sw1_ff"):
     worst = max(v[0] for v in d.values())
     print(f"  worst relative deviation: switch times {sw:.2e}, all metrics {worst:.2e} (target 1e-6 at the "
           "default tolerance)")
+    return loop, mr
 
 
 if __name__ == "__main__":
