@@ -385,17 +385,15 @@ class Quay:
         self._geo = tuple((math.cos(w.beta), math.sin(w.beta), w.point[0] * math.cos(w.beta)
                            + w.point[1] * math.sin(w.beta), w.offset[0], w.offset[1]) for w in walls)
         self._mode_slots = tuple(Z_PER_WALL * i for i in range(self.n_walls))
-        # the geometry of each wall with the index of its face slot in z
-        self._geo_face = tuple(g + (Z_PER_WALL * i + 3,) for i, g in enumerate(self._geo))
         # the wall's index and its mode slot in z with its geometry
         self._geo_mode = tuple((i, Z_PER_WALL * i) + g for i, g in enumerate(self._geo))
-        self._free_guard = getattr(self.contact, "free_guard", None)
+        self._free_guard = self.contact.free_guard
         #: with every wall free the jump guard depends on the pose and the contact state only
         #: (the model's ``free_guard``, or only arrivals are due): :meth:`free_jump_guard`
         self.free_guard_pose_only = self._free_guard is not None or self.rests_when_free
-        # the modes whose transitions do not read the wall's multiplier (the model's optional
+        # the modes whose transitions do not read the wall's multiplier (the model's
         # ``multiplier_free_modes``): with every wall in one, jump_guard needs no contact evaluation
-        self._multiplier_free_modes = tuple(getattr(self.contact, "multiplier_free_modes", ()))
+        self._multiplier_free_modes = tuple(self.contact.multiplier_free_modes)
 
     # -- construction helpers --------------------------------------------------------
     @staticmethod
@@ -616,14 +614,21 @@ class Quay:
                     break
             else:                                 # every wall free: the common case
                 return self.free_jump_guard(eta, z)
+        return self.contact_jump_guard(eta, nu, z, tau_ext)
+
+    def contact_jump_guard(self, eta, nu, z, tau_ext):
+        """:meth:`jump_guard` without its every-wall-free shortcut (the same value in every mode), for
+        a caller that has made that test itself (:meth:`docking.plant.Plant.contact_guard`)."""
+        lam = None
         lf = self._multiplier_free_modes
         if lf:
             for k in self._mode_slots:
                 if z[k] not in lf:
                     break
             else:                                 # no transition reads a multiplier: no contact load
-                return max(self._transitions(eta, nu, z, [None] * self.n_walls), key=_VALUE)[0]
-        lam = self._evaluate(eta, nu, z, tau_ext)[6]
+                lam = [None] * self.n_walls
+        if lam is None:
+            lam = self._evaluate(eta, nu, z, tau_ext)[6]
         return max(self._transitions(eta, nu, z, lam), key=_VALUE)[0]
 
     def free_jump_guard(self, eta, z):
@@ -635,9 +640,9 @@ class Quay:
         cp, sp = math.cos(psi), math.sin(psi)
         Lr = self.L_ref
         best = -math.inf
-        for cb, sb, pc, xo, yo, kf in self._geo_face:
-            # (p - face) / L_pp - hysteresis, p the penetration of geometry()
-            v = (N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp) - z[kf]) / Lr - HYSTERESIS
+        for _, k, cb, sb, pc, xo, yo in self._geo_mode:
+            # (p - face) / L_pp - hysteresis, p the penetration of geometry(), the face in slot k + 3
+            v = (N * cb + E * sb - pc + xo * (cb * cp + sb * sp) + yo * (sb * cp - cb * sp) - z[k + 3]) / Lr - HYSTERESIS
             if v > best:
                 best = v
         return best

@@ -57,6 +57,10 @@ class ContactModel:
     description = ""
     constrained_mode = None
     rests_when_free = True
+    #: ``free_guard(quay, eta, z)`` (a method) where the model has one (package docstring)
+    free_guard = None
+    #: modes whose transitions never read the wall's multiplier (package docstring)
+    multiplier_free_modes = ()
 
     def quay_options(self, q):
         """Keyword arguments of :class:`docking.quay.Quay` taken from the ``[quay]`` table."""
