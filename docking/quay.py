@@ -668,18 +668,28 @@ class Quay:
 
     def project_into(self, eta, nu, z, tau_ext, i, cmode):
         """Plastic impulse making w_i = 0 (keeping other constrained walls at w = 0); returns
-        (nu+, z+, lam_i) with wall i in mode ``cmode`` and lam_i its multiplier there."""
+        (nu+, z+, lam_i) with wall i in mode ``cmode`` and lam_i its multiplier there.
+
+        For the impact models (:class:`docking.contact.ImpactContact`). A held wall whose impulse
+        would have to pull is released (mode 0) and the impulse re-solved without it, unless the
+        model's corner rule (:meth:`~docking.contact.ImpactContact.rest_in_corner`), asked here with
+        both impulses, holds it: then the joint impulse stands and every held wall stays held.
+        """
         held = [k for k in range(self.n_walls) if k != i and abs(z[4 * k] - self.contact.constrained_mode) < 0.5]
         ws = [i] + held
         nu_p, Lam = self.impulse(eta, nu, ws, [0.0] * len(ws))
         z2 = list(z)
-        # a held wall whose impulse would have to pull releases; re-solve without it
         if len(held) and np.any(Lam[1:] < 0):
+            released = [k for k, L in zip(held, Lam[1:]) if L < 0]
             keep = [i] + [k for k, L in zip(held, Lam[1:]) if L >= 0]
-            for k, L in zip(held, Lam[1:]):
-                if L < 0:
-                    z2[4 * k] = 0.0
-            nu_p, Lam = self.impulse(eta, nu, keep, [0.0] * len(keep))
+            nu_plain, _ = self.impulse(eta, nu, keep, [0.0] * len(keep))
+            joint = self.contact.rest_in_corner(self, eta, z, tau_ext, ws, released, nu_p, nu_plain)
+            if joint is not None:
+                z2, lam = joint
+                return nu_p, z2, lam[i]
+            for k in released:
+                z2[4 * k] = 0.0
+            nu_p = nu_plain
         z2[4 * i] = cmode
         lam = self._evaluate(eta, tuple(nu_p.tolist()), z2, tau_ext)[6]
         return nu_p, z2, lam[i]

@@ -19,6 +19,9 @@ impulses, the consistent contact set at a corner, reporting) and asks its model,
     energy held by the contact (J), for reports;
 ``free_guard(quay, eta, z)`` (optional, e.g. ``hull``)
     the jump guard when every wall is free, from the pose and the contact state alone;
+``rest_in_corner(quay, eta, z, tau_ext, walls, released, nu_joint, nu_plain)`` (:class:`ImpactContact`)
+    the corner rule, asked by :meth:`docking.quay.Quay.project_into` (the impact models' plastic
+    projection into a wall) when its impulse would release a held wall: hold it too, or let it go;
 
 and the attributes ``name``, ``keys`` (the ``[quay]`` scenario keys it reads),
 ``constrained_mode`` (the mode value of a wall held by a constraint, or None) and
@@ -113,51 +116,49 @@ class ImpactContact(ContactModel):
         v = options.get("corner_hold")
         quay.corner_hold = check_range("quay.corner_hold", CORNER_COUPLING if v is None else v, 0.0, 1.0)
 
-    def rest_in_corner(self, quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i):
+    def rest_in_corner(self, quay, eta, z, tau_ext, walls, released, nu_joint, nu_plain):
         """The corner rule: the limit of alternating plastic impacts on two coupled walls, taken at once.
 
-        ``(nu_p, z2, lam_i)`` is the plastic projection into wall ``i``
-        (:meth:`docking.quay.Quay.project_into`) from the pre-jump ``(nu, z)``. The walls' normals are
-        coupled through the inverse mass matrix: a blow on wall i throws the vessel off a held wall k
-        with ``w_k = -(G_k M^-1 G_i / G_i M^-1 G_i) w_i``, and the frictionless answer, to let k go,
-        starts a sequence of alternating plastic impacts whose normal speeds shrink by the corner
-        coupling kappa (:meth:`docking.quay.Quay.corner_coupling`) per round: a Zeno sequence whose
-        limit is the vessel resting on both walls. Every held wall k that the projection released
-        is held too (the joint plastic impulse, w_i = w_k = 0) if
+        Asked by :meth:`docking.quay.Quay.project_into` when its plastic projection into wall
+        ``i = walls[0]`` from the pre-jump ``(nu, z)`` would release held walls: ``walls`` are the
+        walls of the joint impulse (``i``, then every held wall), ``nu_joint`` the velocity after
+        it (w = 0 on all of them), ``released`` the held walls whose share of it would have to pull
+        and ``nu_plain`` the velocity after the impulse without them (the plain model's answer).
+        The walls' normals are coupled through the inverse mass matrix: a blow on wall i throws the
+        vessel off a held wall k with ``w_k = -(G_k M^-1 G_i / G_i M^-1 G_i) w_i``, and the
+        frictionless answer, to let k go, starts a sequence of alternating plastic impacts whose
+        normal speeds shrink by the corner coupling kappa (:meth:`docking.quay.Quay.corner_coupling`)
+        per round: a Zeno sequence whose limit is the vessel resting on both walls. Every released
+        wall k is held too (the joint plastic impulse, w_i = w_k = 0) if
 
-        * ``|w_k| <= tiny(quay)`` [m/s] after the projection (it would only creep away),
+        * ``|w_k| <= tiny(quay)`` [m/s] after the plain projection (it would only creep away),
         * ``kappa_ik >= quay.corner_hold`` (``quay.corner_hold``, default :data:`CORNER_COUPLING`), and
         * with all of them held, every held wall's multiplier lies in ``[0, hold_limit(quay)]`` [N]
           (the load pushes the vessel into each wall and no wall gives way).
 
-        Returns the joint projection ``(nu+, z+, lam_i)``, or the given one unchanged. The joint
-        projection is the M-orthogonal projection onto ``{w_i = w_k = 0}``, the limit of the alternating
-        single-wall projections (von Neumann's alternating projections), and dissipates kinetic energy.
+        Returns ``(z+, lam)``, the contact state with every wall in ``walls`` held and the
+        multipliers there, or None (the walls in ``released`` let go). The joint projection is the
+        M-orthogonal projection onto ``{w_i = w_k = 0}``, the limit of the alternating single-wall
+        projections (von Neumann's alternating projections), and dissipates kinetic energy.
         """
-        import numpy as np
-        cm = self.constrained_mode
-        released = [k for k in range(quay.n_walls)
-                    if k != i and abs(z[4 * k] - cm) < 0.5 and abs(z2[4 * k] - cm) >= 0.5]
-        if not released:
-            return nu_p, z2, lam_i
         creep = self.tiny(quay)
         cp, sp = math.cos(eta[2]), math.sin(eta[2])
-        u, v, r = float(nu_p[0]), float(nu_p[1]), float(nu_p[2])
+        u, v, r = float(nu_plain[0]), float(nu_plain[1]), float(nu_plain[2])
+        i = walls[0]
         for k in released:
             if abs(quay.geometry(eta[0], eta[1], cp, sp, u, v, r, k)[4]) > creep:
-                return nu_p, z2, lam_i
+                return None
             if quay.corner_coupling(eta[2], i, k) < quay.corner_hold:
-                return nu_p, z2, lam_i
-        held = [i] + [k for k in range(quay.n_walls) if k != i and abs(z[4 * k] - cm) < 0.5]
-        nu_all, _ = quay.impulse(eta, nu, held, [0.0] * len(held))
+                return None
+        cm = self.constrained_mode
         z3 = list(z)
-        for k in held:
+        for k in walls:
             z3[4 * k] = cm
-        lam = quay._evaluate(eta, tuple(np.asarray(nu_all, dtype=float).tolist()), z3, tau_ext)[6]
+        lam = quay._evaluate(eta, tuple(nu_joint.tolist()), z3, tau_ext)[6]
         top = self.hold_limit(quay)
-        if all(lam[k] is not None and 0.0 <= lam[k] <= top for k in held):
-            return nu_all, z3, lam[i]
-        return nu_p, z2, lam_i
+        if all(lam[k] is not None and 0.0 <= lam[k] <= top for k in walls):
+            return z3, lam
+        return None
 
     def arrival(self, quay, kind, i, eta, nu, z, tau_ext, p, w):
         """The model's jump at an arrival (or, step, an exit)."""

@@ -71,7 +71,6 @@ class RigidContact(ImpactContact):
             z[b + 2] += quay.kinetic_energy(nu) - quay.kinetic_energy(nu_p)
             return tuple(nu_p.tolist()), z
         nu_p, z2, lam_i = quay.project_into(eta, nu, z, tau_ext, i, 1.0)
-        nu_p, z2, lam_i = self.rest_in_corner(quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i)
         z2[b + 2] += quay.kinetic_energy(nu) - quay.kinetic_energy(nu_p)
         if lam_i < 0.0:
             z2[b] = 0.0  # plastic impact, but the net force already pulls it away

@@ -109,7 +109,6 @@ class StepContact(ImpactContact):
         if kind == "arrive":
             z[b + 1] = w
         nu_p, z2, lam_i = quay.project_into(eta, nu, z, tau_ext, i, 2.0)
-        nu_p, z2, lam_i = self.rest_in_corner(quay, i, eta, nu, z, tau_ext, nu_p, z2, lam_i)
         if 0.0 <= lam_i <= self.hold_limit(quay):
             # amplitude of the next bounce: w^2 m_eff / (2 a), a the smaller of the normal decelerations
             # outside (lam_i / m_eff) and inside ((F_q - lam_i) / m_eff)

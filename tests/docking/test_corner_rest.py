@@ -3,7 +3,8 @@ on both walls instead of ending ZENO in alternating plastic impacts.
 
 Each test also runs with the rule switched off (``quay.corner_hold = 1``, so no corner qualifies)
 and checks that the ZENO ending then comes back: the tests would fail without the rule. The rigid
-model has the same rule (docking/contact/__init__.py ``ImpactContact.rest_in_corner``).
+model has the same rule (docking/contact/__init__.py ``ImpactContact.rest_in_corner``, which
+``Quay.project_into`` asks when its plastic projection would release a held wall).
 """
 
 import math
@@ -39,6 +40,67 @@ def test_corner_coupling_closed_form():
     # heading along the walls: the normals are body x and y, kinetically decoupled (M^-1 has no
     # surge-sway term for cs3): an impact on one wall leaves the other's normal speed alone
     assert q.corner_coupling(math.pi / 2, 0, 1) < 1e-12
+
+
+def _arrival_in_turned_corner(model, w0=2e-3, FN=3.0, FE=3.0, **options):
+    """The quay, the pose (at the corner, heading 0.8 rad: kappa = 0.058), the velocity (w_0 = ``w0``
+    [m/s] into wall 0, w_1 = 0, no yaw rate), the contact state (wall 1 held) and the body load of a
+    NED push (FN, FE) [N], for an arrival at wall 0 whose joint plastic impulse would pull on wall 1."""
+    q = Q.Quay(Q.thesis_corner(), model, CS3, TH, **options)
+    psi = 0.8
+    cp, sp = math.cos(psi), math.sin(psi)
+    G = [q.geometry(0.0, 0.0, cp, sp, 0.0, 0.0, 0.0, k)[:2] for k in (0, 1)]
+    u, v = np.linalg.solve(np.array(G), [w0, 0.0])
+    z = [0.0] * q.n_z
+    z[4] = q.contact.constrained_mode
+    return q, (3.0, 5.0, psi), (float(u), float(v), 0.0), z, (cp * FN + sp * FE, -sp * FN + cp * FE, 0.0)
+
+
+def _normal_speeds(q, eta, nu):
+    cp, sp = math.cos(eta[2]), math.sin(eta[2])
+    return [q.geometry(eta[0], eta[1], cp, sp, nu[0], nu[1], nu[2], k)[4] for k in range(q.n_walls)]
+
+
+@pytest.mark.parametrize("model", ["step", "rigid"])
+def test_project_into_holds_both_walls_by_the_corner_rule(model):
+    """Quay.project_into decides the corner rule (ImpactContact.rest_in_corner) with the impulses it
+    computes: the joint impulse stands (both walls held, w = 0 on both, both multipliers >= 0);
+    with the rule off the same projection releases wall 1, which creeps away."""
+    q, eta, nu, z, tau = _arrival_in_turned_corner(model)
+    cm = q.contact.constrained_mode
+    nu_joint, Lam = q.impulse(eta, nu, [0, 1], [0.0, 0.0])
+    assert Lam[1] < 0 and q.corner_coupling(eta[2], 0, 1) >= q.corner_hold
+    nu_p, z2, lam_i = q.project_into(eta, nu, z, tau, 0, cm)
+    assert np.array_equal(nu_p, nu_joint)
+    assert z2[0] == cm and z2[4] == cm
+    assert all(abs(w) < 1e-15 for w in _normal_speeds(q, eta, nu_p))
+    lam = q._evaluate(eta, tuple(nu_p.tolist()), z2, tau)[6]
+    assert lam_i == lam[0] and 0.0 <= lam[0] <= q.contact.hold_limit(q) and 0.0 <= lam[1]
+    assert q.kinetic_energy(nu_p) < q.kinetic_energy(nu)
+
+    q, eta, nu, z, tau = _arrival_in_turned_corner(model, corner_hold=OFF)
+    nu_p, z2, lam_i = q.project_into(eta, nu, z, tau, 0, cm)
+    assert np.array_equal(nu_p, q.impulse(eta, nu, [0], [0.0])[0])
+    assert z2[0] == cm and z2[4] == 0.0
+    w0, w1 = _normal_speeds(q, eta, nu_p)
+    assert abs(w0) < 1e-15 and -q.contact.tiny(q) < w1 < 0.0
+
+
+@pytest.mark.parametrize("model, case", [("step", "fast"), ("rigid", "fast"), ("step", "pulled"),
+                                         ("rigid", "pulled"), ("step", "gives_way")])
+def test_project_into_releases_where_the_corner_rule_does_not_hold(model, case):
+    """Each other condition of the rule, failed alone: the released wall would leave faster than
+    tiny(quay) (w_0 = 2 cm/s), the load pulls it off the wall once held (a push out of wall 1), or
+    its multiplier would exceed hold_limit (step: F_q = 1 N against the 3 N push)."""
+    options = {"fast": dict(w0=2e-2), "pulled": dict(FE=-3.0), "gives_way": dict(step_force=1.0)}[case]
+    q, eta, nu, z, tau = _arrival_in_turned_corner(model, **options)
+    cm = q.contact.constrained_mode
+    assert q.impulse(eta, nu, [0, 1], [0.0, 0.0])[1][1] < 0
+    nu_p, z2, lam_i = q.project_into(eta, nu, z, tau, 0, cm)
+    assert np.array_equal(nu_p, q.impulse(eta, nu, [0], [0.0])[0])
+    assert z2[0] == cm and z2[4] == 0.0
+    w1 = _normal_speeds(q, eta, nu_p)[1]
+    assert (w1 < -q.contact.tiny(q)) == (case == "fast")
 
 
 def _push_into_corner(psi0, FN=3.0, FE=3.0, t_end=60.0, model="step", hold=None):
