@@ -600,13 +600,10 @@ def wind_load_estimate(true_load_body, psi, params):
 
     ``w_hat^N = accuracy * R(psi) tau_w + bias``.
     """
-    c = math.cos(psi)
-    s = math.sin(psi)
-    x, y = true_load_body[0], true_load_body[1]
+    f = to_ned(true_load_body, psi)
     a = params.accuracy
     b = params.bias
-    # R(psi) tau_w (to_ned) written out: this is in the quayside mode's flow map and guard
-    return (a * (c * x - s * y) + b[0], a * (s * x + c * y) + b[1], a * true_load_body[2] + b[2])
+    return (a * f[0] + b[0], a * f[1] + b[1], a * f[2] + b[2])
 
 
 def wind_feedforward_ned(w_unb_ned, w_berth_ned):

@@ -58,9 +58,9 @@ import numpy as np
 
 from hybrid.sets import Sublevel
 
-from .kinematics import wrap_angle
+from .kinematics import to_body, to_ned, wrap_angle
 from .controllers import (BerthingParams, WindFeedforwardParams, arrival_guard, berthing_force_ned,
-                          dp_terms_flat, prepare_walls, reset_target, to_ned, wall_distances, wind_load_estimate)
+                          dp_terms_flat, prepare_walls, reset_target, wall_distances, wind_load_estimate)
 from .errors import check_choice
 from .layout import Layout
 from .reference import ReferenceParams, reference_rhs, settled_state
@@ -316,9 +316,7 @@ class DockingController:
         psi = ul[2]
         f = berthing_force_ned(xl[_I_TB], xl[_I_F:_I_F + 3], self.walls, self.berthing)
         h = self.hold_force_ned(xl, ul)
-        fn, fe = f[0] + h[0], f[1] + h[1]
-        c, s = math.cos(psi), math.sin(psi)
-        return (c * fn + s * fe, -s * fn + c * fe, dp_yaw)         # to_body, written out
+        return to_body((f[0] + h[0], f[1] + h[1], dp_yaw), psi)
 
     # -- control law ---------------------------------------------------------------------
     def _dp_active(self, sup):

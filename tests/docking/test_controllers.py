@@ -271,6 +271,19 @@ class TestUnberthing:
         w_u = C.wind_load_estimate((0.0, 0.0, 0.0), 2.0, ffp)
         assert C.wind_feedforward_ned(w_u, w_b) == pytest.approx((0.0, 0.0, 0.0))
 
+    def test_wind_load_estimate_is_the_kinematics_rotation(self):
+        """w_hat = accuracy * to_ned(tau_w, psi) + bias, bit for bit (one rotation, docking.kinematics)."""
+        from docking.kinematics import to_ned
+        rng = np.random.default_rng(5)
+        for _ in range(50):
+            load = tuple(float(v) for v in rng.normal(0.0, 3.0, 3))
+            psi = float(rng.uniform(-7.0, 7.0))
+            ffp = C.WindFeedforwardParams(accuracy=float(rng.uniform(0.0, 2.0)),
+                                          bias=tuple(float(v) for v in rng.normal(0.0, 0.5, 3)))
+            f = to_ned(load, psi)
+            want = tuple(ffp.accuracy * f[k] + ffp.bias[k] for k in range(3))
+            assert C.wind_load_estimate(load, psi, ffp) == want
+
     def test_yaw_override(self):
         assert C.unberthing_force(1.0, self.tau_b(), yaw_moment=0.4)[2] == 0.4
         assert C.unberthing_force(1.0, self.tau_b())[2] == pytest.approx(-self.tau_b()[2])
