@@ -175,8 +175,9 @@ class HullContact(ContactModel):
 
         Kept for the last :data:`MEMO_POSES` poses of each wall (``quay._hull_memo``): a guard
         call evaluates the contact load (:meth:`wall_flow`) and then the transitions
-        (:meth:`measure`) at the same pose, and the solver evaluates the guards at the end state
-        of a step, whose flow map it evaluated (the step's last stage) before the guards at the
+        (:meth:`measure`) at the same pose, ``Quay.outputs`` the load and then the penetration
+        (:meth:`contact_penetration`), and the solver evaluates the guards at the end state of a
+        step, whose flow map it evaluated (the step's last stage) before the guards at the
         step's interior scan points. The result is a function of ``(i, N, E, cp, sp)`` and of
         the quay's configuration alone, so it is reused only for exactly those floats (and the
         same configuration, set by :meth:`configure`, which clears the memo); callers do not
@@ -420,13 +421,12 @@ class HullContact(ContactModel):
         quay._hull_cur = i
         N, E, psi = eta[0], eta[1], eta[2]
         cp, sp = math.cos(psi), math.sin(psi)
-        pts, c, s = self._points(quay, i, N, E, cp, sp)
-        a, b = quay.walls[i].extent
-        inside = [pj for sj, pj, x, y in pts if a <= sj <= b]
-        if inside:
-            return max(inside)
+        deepest = self._contacts(quay, i, N, E, cp, sp)[3]      # the deepest in-segment vertex
+        if deepest is not None:
+            return deepest
         # the hull is beyond the segment's ends: report minus its distance to the nearer end
-        return -min(min(abs(sj - a), abs(sj - b)) for sj, pj, x, y in pts)
+        a, b = quay.walls[i].extent
+        return -min(min(abs(sj - a), abs(sj - b)) for sj, pj, x, y in self._points(quay, i, N, E, cp, sp)[0])
 
 
 def hull_contact_points(quay, eta, nu=(0.0, 0.0, 0.0)):

@@ -185,3 +185,31 @@ def test_memo_keeps_the_last_poses(hull):
     again = model._contacts(quay, 0, Ns[0], E, cp, sp)
     assert again is not first[0] and again == first[0] == _reference_contacts(model, quay, 0, Ns[0], E, cp, sp)
     assert model._contacts(quay, 0, Ns[2], E, cp, sp) is first[2]
+
+
+def test_contact_penetration_is_the_contact_search_deepest_vertex():
+    # the reported penetration is the deepest in-segment vertex the contact search returns (kept or
+    # not), and, with the hull beyond the wall's ends, minus its distance to the nearer end
+    quay, model = _quay({"quay.length": 8.0})
+    a, b = quay.walls[0].extent
+    rng = np.random.default_rng(4)
+    beyond = 0
+    for k in range(300):
+        N = 2.78 + float(rng.normal(0.0, 0.05))
+        E = 5.0 + float(rng.uniform(-12.0, 12.0))
+        psi = math.radians(90.0) + float(rng.normal(0.0, 0.6))
+        cp, sp = math.cos(psi), math.sin(psi)
+        deepest = _reference_contacts(model, quay, 0, N, E, cp, sp)[3]
+        if deepest is None:
+            pts = model._points(quay, 0, N, E, cp, sp)[0]
+            want = -min(min(abs(q[0] - a), abs(q[0] - b)) for q in pts)
+            assert want < 0.0
+            beyond += 1
+        else:
+            want = deepest
+        if k % 2:
+            quay._hull_memo[0] = None                  # computed now, not kept from before
+        else:
+            model._contacts(quay, 0, N, E, cp, sp)      # kept
+        assert model.contact_penetration(quay, 0, (N, E, psi), None) == want
+    assert 20 < beyond < 280
