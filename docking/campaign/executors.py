@@ -99,6 +99,27 @@ def _execute_group(items, run_fn, base):
     return [_execute(t, run_fn, base) for t in items]
 
 
+def _hand_over(job, recs, handle):
+    """``handle(key, task, record)`` for every item of ``job`` (a group of (key, task), :func:`_groups`)
+    with its record of ``recs`` (:func:`_execute_group`'s list, in the job's order)."""
+    for (k, t), rec in zip(job, recs):
+        handle(k, t, rec)
+
+
+def _job_records(fut, job, fatal=()):
+    """The records of the finished future ``fut`` of ``job``: its result, or, if it raised (a task that
+    cannot be pickled, Dask's KilledWorker, (de)serialisation errors), that error's record for every
+    item; None if it was cancelled. The exception types ``fatal`` are raised instead."""
+    try:
+        return fut.result()
+    except fatal:
+        raise
+    except cf.CancelledError:
+        return None
+    except Exception as exc:
+        return [_error_record(exc)] * len(job)
+
+
 #: Most runs one group of :func:`_run_local` may hold: a bigger group is cut into parts of this size
 #: (so that no worker is left with a long tail while the others idle).
 MAX_GROUP = 16
@@ -173,17 +194,14 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                 for fut in done:
                     g = inflight[fut]
                     try:
-                        recs = fut.result()
+                        recs = _job_records(fut, g, BrokenProcessPool)
                     except BrokenProcessPool:
                         broken = True
                         continue
-                    except cf.CancelledError:              # pragma: no cover
+                    if recs is None:                       # pragma: no cover (cancelled)
                         continue
-                    except Exception as exc:               # e.g. a task that cannot be pickled
-                        recs = [_error_record(exc)] * len(g)
                     del inflight[fut]
-                    for (k, t), rec in zip(g, recs):
-                        handle(k, t, rec)
+                    _hand_over(g, recs, handle)
             if broken:
                 for fut, g in list(inflight.items()):
                     try:
@@ -191,8 +209,7 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                     except Exception:
                         recs = None
                     if recs is not None:
-                        for (k, t), rec in zip(g, recs):
-                            handle(k, t, rec)
+                        _hand_over(g, recs, handle)
                         continue
                     again = []
                     for k, t in g:
@@ -282,15 +299,11 @@ def _run_dask(todo, run_fn, base, scheduler, dask_local, handle, bar, group=None
         try:
             for fut in as_completed(futs):
                 g = by_key.pop(fut.key)
-                try:
-                    recs = fut.result()
-                except cf.CancelledError:                  # pragma: no cover
+                recs = _job_records(fut, g)
+                if recs is None:                           # pragma: no cover (cancelled)
                     continue
-                except Exception as exc:                   # KilledWorker, (de)serialisation errors
-                    recs = [_error_record(exc)] * len(g)
                 fut.release()
-                for (k, t), rec in zip(g, recs):
-                    handle(k, t, rec)
+                _hand_over(g, recs, handle)
         except BaseException:
             client.cancel([f for f in futs if f.key in by_key])
             raise

@@ -5,7 +5,7 @@ from collections import defaultdict
 import pytest
 
 from docking.campaign import load_results, run_tasks
-from docking.campaign.executors import MAX_GROUP, _groups
+from docking.campaign.executors import MAX_GROUP, _groups, _hand_over, _job_records
 from tests.docking.campaign_fakes import LOG_ENV, dying_run, fake_run, logged_calls
 
 
@@ -16,6 +16,34 @@ def test_groups_keep_first_seen_order_cut_long_groups_and_leave_none_alone():
     assert [[k for k, _ in g] for g in _groups(items, None)] == [[i] for i in range(8)]
     many = [(i, {}) for i in range(2 * MAX_GROUP + 1)]
     assert [len(g) for g in _groups(many, lambda t: 0)] == [MAX_GROUP, MAX_GROUP, 1]
+
+
+def test_job_records_reach_the_handler_in_order_and_a_failed_job_gives_each_item_its_error():
+    import concurrent.futures as cf
+    from concurrent.futures.process import BrokenProcessPool
+    job = [("k1", {"a": 1}), ("k2", {"a": 2})]
+    got = []
+
+    def handle(k, t, rec):
+        got.append((k, t, rec))
+
+    done = cf.Future()
+    done.set_result([{"status": "ok"}, {"status": "failed"}])
+    _hand_over(job, _job_records(done, job), handle)
+    assert got == [("k1", {"a": 1}, {"status": "ok"}), ("k2", {"a": 2}, {"status": "failed"})]
+    failed = cf.Future()
+    failed.set_exception(TypeError("cannot pickle"))
+    recs = _job_records(failed, job)
+    assert len(recs) == 2 and all(r["status"] == "error" and r["error_type"] == "TypeError"
+                                  and r["error"] == "cannot pickle" for r in recs)
+    broken = cf.Future()
+    broken.set_exception(BrokenProcessPool("a worker died"))
+    assert _job_records(broken, job)[0]["status"] == "error"          # Dask: an error like any other
+    with pytest.raises(BrokenProcessPool):                             # the local pool: run it again
+        _job_records(broken, job, BrokenProcessPool)
+    cancelled = cf.Future()
+    cancelled.cancel()
+    assert _job_records(cancelled, job) is None
 
 
 def test_a_group_runs_in_one_worker_and_every_record_is_stored(tmp_path, monkeypatch):
