@@ -18,8 +18,7 @@ from docking import closed_loop, scenario
 from docking import quay as Q
 from docking import thrusters as T
 from docking import vessel as V
-from docking.envelope.methods import parse_method
-from docking.envelope.operations import operation_overrides
+from tests.docking.envelope_points import point_overrides
 
 CS3 = V.preset("cs3")
 TH = T.preset("cs3")
@@ -124,9 +123,7 @@ def test_weakly_coupled_corner_is_left_to_the_plain_model():
 
 def _onshore_130(hold=None):
     base = "s2_unb1_reset05"
-    defaults, forced = operation_overrides("unberthing", base)
-    ov = {**defaults, **parse_method("UNB1:0.5").overrides, **forced, "wind.speed": 5.625,
-          "wind.direction_from": 130.0}
+    ov = point_overrides(base, "UNB1:0.5", {"wind.speed": 5.625, "wind.direction_from": 130.0})
     if hold is not None:
         ov["quay.corner_hold"] = hold
     return docking.run(base, ov)

@@ -12,9 +12,10 @@ import pytest
 import docking
 from docking.envelope import fast
 from docking.envelope.methods import parse_methods
-from docking.envelope.operations import OPERATIONS, operation_overrides
+from docking.envelope.operations import OPERATIONS
 from docking.errors import ConfigError
 from docking.settle import settled_stop
+from tests.docking.envelope_points import point_overrides
 
 BASE = "s2_unb1_reset05"
 #: s: a branched run continues its prefix from a natural step end of the full run with the step
@@ -37,13 +38,12 @@ def _points(n=20, seed=12):
 
 @pytest.mark.parametrize("operation", ["unberthing"])
 def test_levers_keep_verdicts(operation):
-    defaults, forced = operation_overrides(operation, BASE)
     judged = OPERATIONS[operation].judged
     fast._CACHE.clear()
     before = dict(fast.STATS)
     n_fail = n_stopped = 0
     for p in _points():
-        ov = {**defaults, **p, **forced}
+        ov = point_overrides(BASE, point=p, operation=operation)
         full = docking.run(BASE, ov)
         lev = fast.run(BASE, ov, judged=judged)
         assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion), p
@@ -66,8 +66,7 @@ def test_levers_keep_verdicts(operation):
 
 
 def test_holding_settles_at_departure():
-    defaults, forced = operation_overrides("holding", BASE)
-    ov = {**defaults, **forced, "wind.speed": 2.0, "wind.direction_from": 90.0}
+    ov = point_overrides(BASE, point={"wind.speed": 2.0, "wind.direction_from": 90.0}, operation="holding")
     full = docking.run(BASE, ov)
     res = docking.run(BASE, ov, stop_when=("settled", OPERATIONS["holding"].judged))
     assert str(res.solution.termination) == "STOPPED"
@@ -116,8 +115,7 @@ def test_stop_when_checked():
 
 
 def _method_runs(wind, labels=("UNB1:0.5", "UNB1:adaptive", "UNB2:SW1", "UNB2:SW1:ff")):
-    defaults, forced = operation_overrides("unberthing", BASE)
-    return [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods(",".join(labels))]
+    return [point_overrides(BASE, m, wind) for m in parse_methods(",".join(labels))]
 
 
 @pytest.mark.parametrize("wind", [{"wind.speed": 3.0, "wind.direction_from": 120.0},
@@ -253,9 +251,8 @@ def test_an_abort_after_departure_fails_only_the_operations_that_judge_it(operat
     # while "aborted" counted as a failure for every operation: the settled run stopped at departure)
     from docking.envelope.operations import _op_verdict
     base = "s2_unb2_sw2"
-    defaults, forced = operation_overrides(operation, base)
     judged = OPERATIONS[operation].judged
-    ov = {**defaults, **forced}
+    ov = point_overrides(base, operation=operation)
     full = docking.run(base, ov)
     lev = fast.run(base, ov, judged=judged)
     if operation != "berthing":                       # berthing blows from t = 0: no abort then

@@ -12,9 +12,10 @@ import hybrid
 from docking import closed_loop, metrics, scenario
 from docking.api import _stop_rule
 from docking.envelope import fast
-from docking.envelope.operations import OPERATIONS, operation_overrides
+from docking.envelope.operations import OPERATIONS
 from docking.settle import settled_stop
 from docking.supervisor import DockingController
+from tests.docking.envelope_points import point_overrides
 
 BASE = "s2_unb1_reset05"
 #: s: the runs end this long after the wind onset (the prefix is the bulk of the run)
@@ -22,9 +23,8 @@ AFTER_ONSET = 40.0
 
 
 def _ov(speed, direction, **extra):
-    defaults, forced = operation_overrides("unberthing", BASE)
-    return {**defaults, **forced, "wind.speed": speed, "wind.direction_from": direction,
-            "sim.t_end": 180.0 + AFTER_ONSET, **extra}
+    return point_overrides(BASE, point={"wind.speed": speed, "wind.direction_from": direction,
+                                        "sim.t_end": 180.0 + AFTER_ONSET, **extra})
 
 
 def _same_signals(A, B):
