@@ -411,7 +411,8 @@ def reset_target(eta, walls, reset_distance, heading=None):
     penetrations). For the thesis corner this is ``(3 - d, 5 - d)`` whatever
     the current position; for a single wall the along-wall coordinate is kept.
     Pass only the walls the vessel lies against. Parallel duplicate walls are
-    handled by the pseudo-inverse.
+    handled by the pseudo-inverse. The abort's safe mode holds the target of the
+    walls within its standoff (``docking.supervisor``, ``abort.standoff``).
 
     Parameters
     ----------

@@ -154,17 +154,13 @@ class AbortParams:
 
 
 def _standoff_point(eta, walls, distance):
-    """Position nearest to ``eta`` that is at least about ``distance`` from every wall nearer than it."""
-    rows, rhs = [], []
-    for (n0, e0, c, s, _b) in walls:
-        p = (eta[0] - n0) * c + (eta[1] - e0) * s          # penetration, -distance
-        if -p < distance:
-            rows.append((c, s))
-            rhs.append(-distance - p)
-    if not rows:
-        return (float(eta[0]), float(eta[1]))
-    delta = np.linalg.pinv(np.array(rows)) @ np.array(rhs)
-    return (float(eta[0] + delta[0]), float(eta[1] + delta[1]))
+    """The safe mode's set-point (N, E, psi): :func:`docking.controllers.reset_target` on the walls
+    nearer to ``eta`` than ``distance`` (the position nearest to ``eta`` at ``distance`` from each of
+    them), at ``eta``'s heading; ``eta`` itself if no wall is that near."""
+    near = tuple(w for w in walls if -((eta[0] - w[0]) * w[2] + (eta[1] - w[1]) * w[3]) < distance)
+    if not near:
+        return (float(eta[0]), float(eta[1]), eta[2])
+    return reset_target(eta, near, distance)
 
 
 def _off_walls(eta, walls, distance):
@@ -472,7 +468,7 @@ class DockingController:
             out[_I_SUP] = float(self.abort_mode)
             out[_I_TM] = 0.0
             out[0:9] = settled_state((ul[0], ul[1], psi))
-            out[_I_R:_I_R + 3] = _standoff_point(ul, self.walls, self.abort.standoff) + (psi,)
+            out[_I_R:_I_R + 3] = _standoff_point(ul, self.walls, self.abort.standoff)
             return np.array(out)
         if sup == 1:                     # arrival: freeze DP output, record the environment
             pid, ff = dp_terms_flat(self.gains, ul, xl)

@@ -134,6 +134,20 @@ def test_abort_causes_and_the_safe_mode_last():
     assert not off.metrics["aborted"] and off.failed_criterion == "clear_within"
 
 
+def test_the_safe_mode_set_point_is_the_reset_target_off_the_walls_within_the_standoff():
+    from docking.supervisor import _standoff_point
+    walls = C.prepare_walls([((3.0, 5.0), 0.0), ((3.0, 5.0), math.pi / 2)])
+    # within the standoff of both walls: the point at the standoff from both, the heading kept
+    ul = [2.7, 4.6, 1.5]
+    assert _standoff_point(ul, walls, 1.0) == C.reset_target(ul, walls, 1.0)
+    assert _standoff_point(ul, walls, 1.0) == pytest.approx((2.0, 4.0, 1.5), abs=1e-12)
+    # within it of the north wall only: only that wall counts (E kept)
+    assert _standoff_point([2.7, 1.0, 1.5], walls, 1.0) == C.reset_target([2.7, 1.0, 1.5], walls[:1], 1.0)
+    assert _standoff_point([2.7, 1.0, 1.5], walls, 1.0) == pytest.approx((2.0, 1.0, 1.5), abs=1e-12)
+    # farther than the standoff from every wall: the pose itself
+    assert _standoff_point([1.0, 1.0, 0.3], walls, 1.0) == (1.0, 1.0, 0.3)
+
+
 # -- 4. metrics that cannot miss -------------------------------------------------------------------
 def test_rigid_and_step_models_report_the_same_impact_speed():
     o = {"berthing.bias_clock": "switch", "sim.t_end": 200.0}
