@@ -67,7 +67,7 @@ from . import thrusters as _thrusters
 from . import vessel as _vessel
 from .errors import ConfigError
 from .layout import PLANT_INPUT, PLANT_OUTPUT, PLANT_STATE
-from .wind import Wind, WindParams, current_velocity_ned, quay_current, relative_velocity, shelter_factor, wind_load
+from .wind import Wind, WindParams, current_load, current_velocity_ned, quay_current, shelter_factor, wind_load
 
 __all__ = ["Plant", "make_plant", "plant_config", "vessel_preset_scale"]
 
@@ -186,15 +186,9 @@ class Plant:
         w = self.wind_body(xl)
         if not self._has_current:
             return (xl[_TX] + w[0], xl[_TY] + w[1], xl[_TN] + w[2])
-        # the vessel model subtracts D(nu) nu; with a current the damping is D(nu_r) nu_r,
-        # nu_r = nu - R^T v_c (Fossen 2021, section 10.3; the rotation of v_c in the body frame
-        # at low yaw rate is neglected): add the difference as a load
-        psi, u, v, r = xl[_PSI], xl[_U], xl[_V], xl[_R]
-        ur, vr = relative_velocity(u, v, psi, *self.current_at(xl))
-        h0 = self._vd.hydro(u, v, r)
-        h1 = self._vd.hydro(ur, vr, r)
-        return (xl[_TX] + w[0] + h0[0] - h1[0], xl[_TY] + w[1] + h0[1] - h1[1],
-                xl[_TN] + w[2] + h0[2] - h1[2])
+        # the damping acts on the velocity relative to the water: the current's load (docking.wind)
+        return current_load(self._vd.hydro, xl[_U], xl[_V], xl[_R], xl[_PSI], *self.current_at(xl),
+                            base=(xl[_TX] + w[0], xl[_TY] + w[1], xl[_TN] + w[2]))
 
     def flow(self, x, u):
         xl = x if type(x) is list else x.tolist()

@@ -9,9 +9,10 @@ Three pieces, each usable alone:
 * :class:`WindageParams` and the pure function :func:`wind_load` -- the load
   ``(X, Y, N)`` of that wind on the hull from the *relative* wind (Fossen 2021,
   §10.1) with Blendermann's (1994) coefficients.
-* :class:`CurrentParams`, :func:`current_velocity_ned` and
-  :func:`relative_velocity` -- an optional constant current that acts through
-  the relative velocity ``nu_r = nu - R(psi)^T v_c`` (Fossen 2021, §10.3).
+* :class:`CurrentParams`, :func:`current_velocity_ned`,
+  :func:`relative_velocity` and :func:`current_load` -- an optional constant
+  current that acts through the relative velocity ``nu_r = nu - R(psi)^T v_c``
+  (Fossen 2021, §10.3).
 
 Conventions
 -----------
@@ -68,6 +69,7 @@ __all__ = [
     "CurrentParams",
     "current_velocity_ned",
     "relative_velocity",
+    "current_load",
     "plot_wind_loads",
 ]
 
@@ -748,6 +750,38 @@ def relative_velocity(u, v, psi, v_cN, v_cE):
     c = math.cos(psi)
     s = math.sin(psi)
     return (u - (c * v_cN + s * v_cE), v - (-s * v_cN + c * v_cE))
+
+
+def current_load(hydro, u, v, r, psi, v_cN, v_cE, base=None):
+    """The load of the current on the vessel, body frame (N, N, N m): ``D(nu) nu - D(nu_r) nu_r``.
+
+    The vessel model subtracts the damping of the velocity over ground, ``D(nu) nu``; with a
+    current the damping acts on the velocity relative to the water, ``nu_r = nu - R^T v_c``
+    (:func:`relative_velocity`; Fossen 2021, section 10.3; the rotation of ``v_c`` in the body
+    frame at low yaw rate is neglected): the difference is a load. The plant applies it
+    (docking/plant.py) and the controller's estimate evaluates it on the measured velocity
+    (``docking.closed_loop.current_load_estimate``).
+
+    Parameters
+    ----------
+    hydro : callable
+        ``hydro(u, v, r) -> (X, Y, N)``, the vessel's ``D(nu) nu`` (``VesselDynamics.hydro``).
+    u, v, r : float
+        Body velocity over ground, m/s, m/s, rad/s.
+    psi : float
+        Heading, rad.
+    v_cN, v_cE : float
+        Current velocity in NED, m/s.
+    base : 3 floats or None
+        A load to add this one to: ``base + D(nu) nu - D(nu_r) nu_r`` per component, summed in
+        that order (the plant's thrust and wind load); None: the current's load alone.
+    """
+    ur, vr = relative_velocity(u, v, psi, v_cN, v_cE)
+    h0 = hydro(u, v, r)
+    h1 = hydro(ur, vr, r)
+    if base is None:
+        return (h0[0] - h1[0], h0[1] - h1[1], h0[2] - h1[2])
+    return (base[0] + h0[0] - h1[0], base[1] + h0[1] - h1[1], base[2] + h0[2] - h1[2])
 
 
 # --------------------------------------------------------------------------- weather at the quay

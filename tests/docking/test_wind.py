@@ -16,6 +16,7 @@ from docking.wind import (
     Wind,
     WindParams,
     calibrate_windage,
+    current_load,
     current_velocity_ned,
     norsok_spectrum,
     plot_wind_loads,
@@ -397,6 +398,34 @@ class TestCurrent:
         # at rest moves to starboard
         ur, vr = relative_velocity(0.0, 0.0, math.pi / 2, 0.2, 0.0)
         assert ur == pytest.approx(0.0, abs=1e-15) and vr == pytest.approx(0.2)
+
+    def test_current_load_is_the_damping_difference_in_the_plant_and_the_controller(self):
+        """One formula, D(nu) nu - D(nu_r) nu_r: the plant's load on the vessel (thrust + wind + it)
+        and the controller's estimate of it are current_load, bit for bit."""
+        from docking import closed_loop, scenario
+        from docking.layout import PLANT_STATE as PS
+        from docking.supervisor import CTRL_INPUT
+        loop = closed_loop.build(scenario.load("s1_unb1_reset05", {"current.speed": 0.05,
+                                                                   "current.direction_to": 30.0}))
+        plant, est = loop.plant, loop.controller.env_load
+        hydro = plant.quay.vd.hydro
+        rng = np.random.default_rng(8)
+        for _ in range(30):
+            u, v, r = (float(a) for a in rng.normal(0.0, 0.1, 3))
+            psi = float(rng.uniform(-4.0, 4.0))
+            xl = [0.0] * len(plant.state_names)
+            for k, val in zip(("N", "E", "psi", "u_b", "v_b", "r_b", "tau_X", "tau_Y", "tau_N"),
+                              (3.0 + rng.normal(), 5.0 + rng.normal(), psi, u, v, r, *rng.normal(0.0, 2.0, 3))):
+                xl[PS.index(k)] = float(val)
+            w = plant.wind_body(xl)
+            tau = xl[PS.tau_X], xl[PS.tau_Y], xl[PS.tau_N]
+            assert plant._ext(xl) == current_load(hydro, u, v, r, psi, *plant.current_at(xl),
+                                                  base=(tau[0] + w[0], tau[1] + w[1], tau[2] + w[2]))
+            ul = [0.0] * len(CTRL_INPUT)
+            for k, val in zip(("u_b", "v_b", "r_b", "psi"), (u, v, r, psi)):
+                ul[CTRL_INPUT.index(k)] = val
+            load = current_load(hydro, u, v, r, psi, *plant.current)
+            assert est(ul) == load and load != (0.0, 0.0, 0.0)
 
     def test_bad_values(self):
         with pytest.raises(ConfigError, match="current.speed"):
