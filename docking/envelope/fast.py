@@ -153,19 +153,20 @@ def _near_jump_set(loop, sol):
 
 
 class _Prefix(tuple):
-    """A cached prefix: the pair ``(loop, sol)`` (its closed loop and its solution of ``[0, t_b]``),
-    with what every run of the family would otherwise recompute on it, made once, on first use:
+    """A cached prefix, of either level: the pair ``(loop, sol)`` (its closed loop and its solution,
+    from ``t = 0`` or continuing the first level), with what every run continuing it would
+    otherwise recompute on it, made once, on first use:
 
     * ``reference``: the prefix loop's flow map and guards at the :data:`CHECK_POINTS` points
       :func:`_same_before` compares (the prefix loop is fixed, so its side of the comparison is);
-    * ``signals``: ``loop.signals(sol)`` (:func:`_prefix_signals`);
-    * ``rules``: per judged criteria, whether the settled-stop rule fired on the prefix and its
+    * first level only: ``signals``, ``loop.signals(sol)`` (:func:`_prefix_signals`), and
+      ``rules``, per judged criteria, whether the settled-stop rule fired on the prefix and its
       state after the prefix's last sample (:func:`_prefix_rule`).
     """
 
     def __new__(cls, loop, sol):
         self = super().__new__(cls, (loop, sol))
-        self.reference = None
+        self._reference = None
         self.signals = None
         self.rules = {}
         return self
@@ -177,6 +178,12 @@ class _Prefix(tuple):
     @property
     def sol(self):
         return self[1]
+
+    @property
+    def reference(self):
+        if self._reference is None:
+            self._reference = _values_at(self.loop.system, self.sol, _check_indices(self.sol))
+        return self._reference
 
 
 def _at_or_after(t_b):
@@ -231,7 +238,7 @@ def _same_before(loop_p, loop, sol, reference=None):
     """The two closed loops agree on the prefix: state names, x0, and f and both guards at its points.
 
     ``reference``: ``_values_at(loop_p.system, sol, _check_indices(sol))`` when already computed
-    (the prefix loop's side of the comparison; a :class:`_Prefix` keeps it).
+    (the prefix loop's side of the comparison; a :class:`_Prefix` keeps it, ``reference``).
     """
     if tuple(loop_p.state_names) != tuple(loop.state_names):
         return False
@@ -292,9 +299,10 @@ def _without_wind_keys(cfg):
     return out
 
 
-def _prefix_signals(hit, loop):
-    """``loop.signals(hit.sol)``, made once per prefix when :func:`_wind_free_prefix` allows."""
-    if not _wind_free_prefix(hit.loop, loop, hit.sol):
+def _prefix_signals(hit, loop, free):
+    """``loop.signals(hit.sol)``, made once per prefix when ``free``, :func:`_wind_free_prefix`'s
+    answer for ``(hit.loop, loop, hit.sol)``, allows."""
+    if not free:
         return loop.signals(hit.sol)
     if hit.signals is None:
         hit.signals = hit.loop.signals(hit.sol)
@@ -312,12 +320,13 @@ def join_signals(Sa, Sb):
     return {k: np.concatenate([np.asarray(Sa[k]), np.asarray(Sb[k])[1:]]) for k in Sa}
 
 
-def _prefix_rule(hit, loop, stop_rule):
+def _prefix_rule(hit, loop, stop_rule, free):
     """The settled-stop rule for ``loop``, fed the prefix's samples: ``(rule, fired)`` or ``(None, False)``.
 
-    The rule keeps state (:func:`docking.settle.settled_stop`). Where :func:`_wind_free_prefix`
-    holds, its state after the prefix is the same for every run of the family, so the prefix is
-    fed once and each run's rule starts from a copy of that state; otherwise it is fed here.
+    The rule keeps state (:func:`docking.settle.settled_stop`). Where ``free``
+    (:func:`_wind_free_prefix`'s answer for ``(hit.loop, loop, hit.sol)``) holds, its state after
+    the prefix is the same for every run of the family, so the prefix is fed once and each run's
+    rule starts from a copy of that state; otherwise it is fed here.
     """
     from ..settle import settled_stop
     rule = settled_stop(loop, stop_rule, keep_contacts=True)      # signals reuse its contact outputs
@@ -325,7 +334,7 @@ def _prefix_rule(hit, loop, stop_rule):
         return None, False
     pre = hit.sol
     key = None if stop_rule is None else tuple(sorted(stop_rule))
-    if not _wind_free_prefix(hit.loop, loop, pre):
+    if not free:
         return rule, _feed(rule, pre)
     got = hit.rules.get(key)
     if got is None:
@@ -389,9 +398,10 @@ def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
     def make():
         mid = hybrid.solve(loop.system, pre, t_end, 100_000 - int(pre.j_final), check=False, stop=_at_or_after(t_b),
                            **_solve_kw(loop))
-        return loop, mid, _values_at(loop.system, mid, _check_indices(mid))
-    loop_m, mid, ref = _cached(_DEP_CACHE, (_departure_family(scenario_name, overrides), float(t_b)),
-                               DEPARTURE_CACHE_SIZE, "departures", make)
+        return _Prefix(loop, mid)
+    dep = _cached(_DEP_CACHE, (_departure_family(scenario_name, overrides), float(t_b)),
+                  DEPARTURE_CACHE_SIZE, "departures", make)
+    loop_m, mid = dep
     if not _ended_between(mid, t_b, t_dep - BRANCH_BEFORE):
         return None
     # still berthed at its end (no abort or early departure under this wind), and not at a boundary
@@ -400,7 +410,7 @@ def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
         return None
     if _near_jump_set(loop, mid):
         return None
-    if loop_m is not loop and not _same_before(loop_m, loop, mid, ref):
+    if loop_m is not loop and not _same_before(loop_m, loop, mid, dep.reference):
         return None
     return mid
 
@@ -426,8 +436,6 @@ def _branched(scenario_name, overrides, stop_when):
     if not _ended_between(pre, t_b, onset - BRANCH_BEFORE):
         return None
     loop = closed_loop.build(cfg)
-    if hit.reference is None:
-        hit.reference = _values_at(loop_p.system, pre, _check_indices(pre))
     if not _same_before(loop_p, loop, pre, hit.reference):
         return None
     # the observer's measurement noise is seeded by wind.seed and drawn at the sensor's jumps:
@@ -438,10 +446,11 @@ def _branched(scenario_name, overrides, stop_when):
     # would make the continuation decide at a boundary the full run crosses inside a step: full run
     if _near_jump_set(loop, pre):
         return None
+    free = _wind_free_prefix(loop_p, loop, pre)
     kw = _solve_kw(loop)
     rule = None
     if stop_when is not None:
-        rule, fired = _prefix_rule(hit, loop, _stop_rule(stop_when))
+        rule, fired = _prefix_rule(hit, loop, _stop_rule(stop_when), free)
         if fired:
             return None
         if rule is not None:
@@ -461,7 +470,7 @@ def _branched(scenario_name, overrides, stop_when):
     if mid is not None:
         rest = join(mid, rest)
     sol = join(pre, rest)
-    S = join_signals(_prefix_signals(hit, loop), loop.signals(rest, contacts=getattr(rule, "contacts", None)))
+    S = join_signals(_prefix_signals(hit, loop, free), loop.signals(rest, contacts=getattr(rule, "contacts", None)))
     m = metrics.compute(loop, sol, S)
     ok, crit, why = metrics.evaluate(loop, judged_solution(sol), m, S)
     return RunResult(cfg["name"], cfg, loop, sol, m, ok, crit, why, time.perf_counter() - t0, S)

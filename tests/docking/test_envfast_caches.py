@@ -91,7 +91,8 @@ def test_join_signals_is_signals_of_join(branched):
     rest = hybrid.solve(loop.system, pre, pre.t_final + 30.0, 1000, check=False, **fast._solve_kw(loop))
     assert rest.t.size > 10
     joined = fast.join(pre, rest)
-    _same_signals(fast.join_signals(fast._prefix_signals(hit, loop), loop.signals(rest)), loop.signals(joined))
+    _same_signals(fast.join_signals(fast._prefix_signals(hit, loop, fast._wind_free_prefix(hit.loop, loop, pre)),
+                                     loop.signals(rest)), loop.signals(joined))
     with pytest.raises(ValueError, match="keys"):
         fast.join_signals({"t": pre.t}, {"t": rest.t, "j": rest.j})
 
@@ -142,7 +143,7 @@ def test_prefix_products_not_reused_where_they_could_differ(branched):
     assert not fast._wind_free_prefix(own, own, hit.sol)
     # not reusable: computed afresh with the run's own loop, and nothing is cached
     fresh = fast._Prefix(hit.loop, fast.join(hit.sol, longer))
-    S = fast._prefix_signals(fresh, loop)
+    S = fast._prefix_signals(fresh, loop, fast._wind_free_prefix(fresh.loop, loop, fresh.sol))
     assert fresh.signals is None
     _same_signals(S, loop.signals(fresh.sol))
 
@@ -168,7 +169,9 @@ def test_settle_rule_state_copy_is_feeding_the_prefix(branched):
     rest = hybrid.solve(loop.system, pre, 250.0, 1000, check=False, **fast._solve_kw(loop))
     fed = settled_stop(loop, judged)
     fired_fed = fast._feed(fed, pre)
-    copied, fired = fast._prefix_rule(hit, loop, _stop_rule(("settled", judged)))
+    free = fast._wind_free_prefix(hit.loop, loop, pre)
+    assert free
+    copied, fired = fast._prefix_rule(hit, loop, _stop_rule(("settled", judged)), free)
     assert fired == fired_fed and copied.get_state() == fed.get_state()
     at_prefix = fed.get_state()
     assert (None if judged is None else tuple(sorted(judged))) in hit.rules
@@ -177,7 +180,7 @@ def test_settle_rule_state_copy_is_feeding_the_prefix(branched):
     seq_cp = [copied(rest.x[k], float(rest.t[k]), int(rest.j[k])) for k in range(1, rest.t.size)]
     assert seq_fed == seq_cp and fed.get_state() == copied.get_state()
     assert fed.get_state()["t_dep"] is not None and at_prefix["t_dep"] is None   # the state moved ...
-    again, _ = fast._prefix_rule(hit, loop, judged)           # ... not the cached one (a copy was taken)
+    again, _ = fast._prefix_rule(hit, loop, judged, free)     # ... not the cached one (a copy was taken)
     assert again.get_state() == at_prefix
     with pytest.raises(ValueError, match="state"):
         copied.set_state({"berthed": True})
@@ -191,11 +194,11 @@ def test_settle_rule_not_copied_where_the_prefix_differs(branched):
     fresh_other = fast._Prefix(closed_loop.build(scenario.load(BASE, {"control.controller":
                                                                       "tests.docking.own_controller:TRANSIT"})),
                                hit.sol)
-    rule, fired = fast._prefix_rule(fresh_other, own, None)
+    rule, fired = fast._prefix_rule(fresh_other, own, None, fast._wind_free_prefix(fresh_other.loop, own, hit.sol))
     assert fresh_other.rules == {} and rule is not None
     ref = settled_stop(own, None)
     assert fired == fast._feed(ref, hit.sol) and rule.get_state() == ref.get_state()
-    rule2, _ = fast._prefix_rule(fresh, own, None)
+    rule2, _ = fast._prefix_rule(fresh, own, None, fast._wind_free_prefix(fresh.loop, own, hit.sol))
     assert None in fresh.rules and rule2.get_state() == ref.get_state()
 
 
@@ -230,7 +233,7 @@ def test_signals_reuse_the_rules_contacts(branched):
     _, _, hit = branched
     judged = tuple(OPERATIONS["unberthing"].judged)
     loop = closed_loop.build(scenario.load(BASE, _ov(3.0, 0.0)))
-    rule, fired = fast._prefix_rule(hit, loop, judged)
+    rule, fired = fast._prefix_rule(hit, loop, judged, fast._wind_free_prefix(hit.loop, loop, hit.sol))
     assert not fired and isinstance(rule.contacts, dict)
     assert settled_stop(loop, judged).contacts is None              # kept only when asked
     rest = hybrid.solve(loop.system, hit.sol, 260.0, 1000, check=False, stop=rule, **fast._solve_kw(loop))
@@ -263,3 +266,33 @@ def test_observer_runs_with_another_seed_are_not_branched():
     assert fast._branched(BASE, {**ov, "wind.seed": 1}, None) is not None     # makes the prefix
     assert fast._branched(BASE, {**ov, "wind.seed": 2}, None) is None         # its noise differs
     assert fast._branched(BASE, {**ov, "wind.seed": 1, "wind.speed": 4.0}, None) is not None
+
+
+def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_reference(monkeypatch):
+    from docking.envelope.methods import parse_methods
+    judged = OPERATIONS["unberthing"].judged
+    defaults, forced = operation_overrides("unberthing", BASE)
+    wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
+    runs = [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods("UNB1:0.5,UNB2:SW1")]
+    free_calls, value_calls = [], []
+    wind_free, values_at = fast._wind_free_prefix, fast._values_at
+    monkeypatch.setattr(fast, "_wind_free_prefix", lambda *a: free_calls.append(a) or wind_free(*a))
+    monkeypatch.setattr(fast, "_values_at", lambda *a: value_calls.append(a) or values_at(*a))
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+    before = dict(fast.STATS)
+    for ov in runs:
+        assert fast._branched(BASE, ov, ("settled", tuple(judged))) is not None
+    assert len(free_calls) == len(runs)                               # once per branched run
+    assert fast.STATS["from_departure"] - before["from_departure"] == len(runs)
+    # a first-level entry per method (the unberthing keys are not wind keys), one departure entry
+    # for the wind point, all _Prefix objects, each with its reference made once, on first use (the
+    # departure entry's by the second method: its maker continues it with its own loop, unchecked)
+    (first_a, first_b), (dep,) = fast._CACHE.values(), fast._DEP_CACHE.values()
+    assert all(isinstance(e, fast._Prefix) for e in (first_a, first_b, dep))
+    assert all(a[1] is e.sol for a, e in zip(value_calls, (first_a, first_b, dep)))
+    assert dep.reference is dep.reference and len(value_calls) == 3
+    assert fast._same_before(dep.loop, dep.loop, dep.sol, dep.reference)
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+
