@@ -153,9 +153,10 @@ class ClosedLoop:
     def _ctrl_input_rows(self):
         """Plant-output indices that form the controller's input (``0 .. m-1``), or None.
 
-        Read from the composite's own wiring (``system.connections``): when the controller's
-        inputs are driven, in order, by the plant's first ``m`` named outputs, and the plant's
-        output is a function of its state alone (no feedthrough; a block written on lists), the
+        Read from the composite's resolved wiring
+        (:meth:`hybrid.composite.CompositeSystem.input_sources`): when the controller's ``m``
+        inputs are driven, in order, by the plant's first ``m`` outputs, and the plant's output
+        is a function of its state alone (no feedthrough; a block written on lists), the
         controller's input at a state is ``plant.output(state)[:m]``, the values
         :meth:`hybrid.composite.CompositeSystem.inputs` routes (as floats; same values, fewer
         calls). Otherwise (an observer, any other wiring) None: :meth:`controller_input` is used.
@@ -165,19 +166,9 @@ class ClosedLoop:
         rows = None
         psub, csub = self.plant_subsystem, self.ctrl_subsystem
         if psub is not None and csub is not None and psub.lists and not psub.feedthrough \
-                and psub.output is not None and getattr(psub, "_output_of_u", None) is None:
-            src = {dst: s for s, dst in self.system.connections}
-            onames = tuple(psub.output_names)
-            rows = []
-            for sig in csub.input_names:
-                s = src.get(f"{self.ctrl_name}.{sig}")
-                name = s[len(psub.name) + 1:] if s is not None and s.startswith(psub.name + ".") else None
-                if name is None or name not in onames or onames.count(name) != 1:
-                    rows = None
-                    break
-                rows.append(onames.index(name))
-            if rows is not None and rows != list(range(csub.input_dim)):
-                rows = None             # not the plant output's leading entries in order: inputs()
+                and psub.output is not None and getattr(psub, "_output_of_u", None) is None \
+                and self.system.input_sources(self.ctrl_name) == ((psub.name, 0, csub.input_dim),):
+            rows = list(range(csub.input_dim))
         self._ctrl_rows = rows
         return rows
 

@@ -971,6 +971,17 @@ class CompositeSystem(HybridSystem):
         names = ", ".join(s.name for s in self.subsystems)
         return f"<CompositeSystem {self.name}: [{names}], dimension {self.dimension}>"
 
+    def input_sources(self, name):
+        """The resolved wiring of subsystem ``name``'s input: ``((source, start, stop), ...)``.
+
+        In input order, each entry is a run of consecutive output components of subsystem
+        ``source`` (its name), ``source.y[start:stop]``, that drive the next ``stop - start``
+        input components; ``()`` for a subsystem without input. The connections' labels
+        (:attr:`connections`) resolved once, at construction: what :meth:`inputs` routes.
+        """
+        subs = self.subsystems
+        return tuple((subs[p].name, a, b) for (p, a, b) in self._inputs[self._index(name)])
+
 
 class _CompositeSet(Set):
     """The composite C (intersection) or D (union) of subsystem sets, as a :class:`hybrid.sets.Set`.

@@ -296,3 +296,31 @@ def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_refere
     fast._CACHE.clear()
     fast._DEP_CACHE.clear()
 
+
+def test_ctrl_input_rows_follow_the_resolved_wiring():
+    from hybrid.composite import connect
+    loop = closed_loop.build(scenario.load(BASE))
+    m = loop.ctrl_subsystem.input_dim
+    assert loop.system.input_sources(loop.ctrl_name) == (("plant", 0, m),)
+    assert loop.system.input_sources("plant") == ((loop.ctrl_name, 0, 3),)
+    assert loop._ctrl_input_rows() == list(range(m))
+    obs = closed_loop.build(scenario.load(BASE, {"control.observer": True}))
+    assert any(src == "observer" for src, _, _ in obs.system.input_sources(obs.ctrl_name))
+    assert obs._ctrl_input_rows() is None
+    # the same blocks with two controller inputs crossed: not the plant output's leading rows
+    names = loop.ctrl_subsystem.input_names
+    conn = {"plant.u": f"{loop.ctrl_name}.y"}
+    conn.update({f"{loop.ctrl_name}.{s}": f"plant.{s}" for s in names})
+    conn[f"{loop.ctrl_name}.{names[0]}"], conn[f"{loop.ctrl_name}.{names[1]}"] = f"plant.{names[1]}", f"plant.{names[0]}"
+    crossed = connect([loop.plant_subsystem, loop.ctrl_subsystem], conn, signals="list")
+    assert crossed.input_sources(loop.ctrl_name)[:2] == (("plant", 1, 2), ("plant", 0, 1))
+    other = closed_loop.ClosedLoop(loop.config, loop.physical, crossed, loop.x0, loop.plant, loop.controller,
+                                   loop.walls, loop.vessel, spec=loop.controller_spec, ctrl_name=loop.ctrl_name,
+                                   ctrl_sub=loop.ctrl_subsystem, plant_subsystem=loop.plant_subsystem)
+    assert other._ctrl_input_rows() is None
+    # wired by index range instead of by name: the same resolved wiring, the same rows
+    ranged = connect([loop.plant_subsystem, loop.ctrl_subsystem],
+                     {"plant.u": f"{loop.ctrl_name}.y", f"{loop.ctrl_name}.u": f"plant.y[0:{m}]"}, signals="list")
+    assert ranged.input_sources(loop.ctrl_name) == (("plant", 0, m),)
+    with pytest.raises(Exception, match="no subsystem"):
+        loop.system.input_sources("nothing")
