@@ -172,7 +172,7 @@ class ClosedLoop:
         self._ctrl_rows = rows
         return rows
 
-    def _sample_signals(self, X, contacts=None):
+    def _sample_signals(self, X, contacts=None, plant_part=None):
         """The per-sample signals (those :meth:`signals` reads from the models) at states ``X`` (n, dim).
 
         Each row depends only on its own state: ``tau_c, tau_pid, tau_wind, tau_quay`` (n, 3),
@@ -180,45 +180,61 @@ class ClosedLoop:
         ``{plant state bytes: plant.contact(state)}`` already computed (the settled-stop rule's,
         :func:`docking.settle.settled_stop` ``keep_contacts``); a sample whose plant state has
         exactly those bytes takes them instead of calling ``plant.contact`` again.
+        ``plant_part``: the plant's four, ``(tau_wind, tau_quay, penetration, in_contact)`` at
+        ``X``, already computed (:meth:`signals` ``plant_from``): returned as they are, and only
+        the controller's two computed.
         """
         ps, cs = self.plant_slice, self.ctrl_slice
         n = X.shape[0]
         nw = len(self.walls)
         plant = self.plant
+        wind_body, contact_force, contact = plant.wind_body, plant.contact_force, plant.contact
         thesis = isinstance(self.controller, DockingController)
         rows = self._ctrl_input_rows() if thesis else None
         command = self.controller.command if thesis else None
         out_fn = self.plant_subsystem.output if rows is not None else None
         head = len(rows) if rows is not None else None
-        tc, td, wd, ct, pe, ic = [], [], [], [], [], []
-        XP = X[:, ps] if contacts else None
-        for k, xl in enumerate(X.tolist()):
-            xp = xl[ps]
+        P = X[:, ps]
+        XP = P.tolist()
+        XC = X[:, cs].tolist() if thesis else None
+        loads = plant_part is None
+        if loads and contacts:
+            # the bytes of each plant state, P[k].tobytes(), cut from one copy of P in C order
+            buf, w = np.ascontiguousarray(P).tobytes(), P.shape[1] * P.itemsize
+            memo = contacts.get
+        tc, td, wd, ct, outs = [], [], [], [], []
+        for k, xp in enumerate(XP):
+            # one sample's calls in this order: the plant's wind memo serves the later ones
             if thesis:
                 if head is not None:
                     u = list(map(float, out_fn(xp)[:head]))     # inputs() gives floats too
                 else:
-                    u = np.asarray(self.controller_input(np.asarray(xl, dtype=float)), dtype=float).tolist()
-                c, d = command(xl[cs], u)
+                    u = np.asarray(self.controller_input(X[k]), dtype=float).tolist()
+                c, d = command(XC[k], u)
                 tc.append(c)
                 td.append(d)
             else:
-                c = self.system.inputs(np.asarray(xl, dtype=float))["plant"]
+                c = self.system.inputs(X[k])["plant"]
                 tc.append(c)
                 td.append(c)
-            wd.append(plant.wind_body(xp))
-            ct.append(plant.contact_force(xp))
-            outs = contacts.get(XP[k].tobytes()) if contacts else None
-            if outs is None:
-                outs = plant.contact(xp)
-            pe.append([o.penetration for o in outs])
-            ic.append([bool(o.in_contact) for o in outs])
+            if loads:
+                wd.append(wind_body(xp))
+                ct.append(contact_force(xp))
+                o = memo(buf[k * w:(k + 1) * w]) if contacts else None
+                outs.append(contact(xp) if o is None else o)
 
         def arr(v, m, dtype=float):
             return np.array(v, dtype=dtype).reshape(n, m)
+        if not loads:
+            return (arr(tc, 3), arr(td, 3)) + tuple(plant_part)
+        pe = [o.penetration for os_ in outs for o in os_]
+        ic = [o.in_contact for os_ in outs for o in os_]
         return (arr(tc, 3), arr(td, 3), arr(wd, 3), arr(ct, 3), arr(pe, nw), arr(ic, nw, bool))
 
-    def signals(self, sol, *, contacts=None):
+    #: The entries of :meth:`signals` read from the plant model alone (``plant_from``).
+    PLANT_SIGNALS = ("tau_wind", "tau_quay", "penetration", "in_contact")
+
+    def signals(self, sol, *, contacts=None, plant_from=None):
         """Arrays over the samples of a solution (or any trajectory with ``t``, ``j``, ``x``).
 
         Keys: ``t, j`` (s, jumps); ``N, E, psi, u, v, r`` (m, m, rad, m/s, m/s, rad/s); ``tau``
@@ -231,9 +247,16 @@ class ClosedLoop:
         ``contacts``: the plant's contact outputs already computed at some samples, keyed by the
         bytes of the plant state (``stop.contacts`` of :func:`docking.settle.settled_stop` with
         ``keep_contacts=True``); the same values, computed once.
+
+        ``plant_from``: the signals of the same samples made by a closed loop whose plant gives
+        the same values at them (the caller's to know: :mod:`docking.envelope.fast` shares a
+        departure prefix's between runs that differ only in the controller's departure keys):
+        its :data:`PLANT_SIGNALS` entries are taken (the same arrays), only the controller's
+        computed.
         """
         X = np.asarray(sol.x)
-        tau_c, tau_dp, wind, contact, pen, in_contact = self._sample_signals(X, contacts)
+        plant_part = None if plant_from is None else tuple(plant_from[k] for k in self.PLANT_SIGNALS)
+        tau_c, tau_dp, wind, contact, pen, in_contact = self._sample_signals(X, contacts, plant_part)
         ps, n = self.plant_slice, X.shape[0]
         P = X[:, ps]
         ref = self.controller_spec.reference if self.controller_spec is not None else None

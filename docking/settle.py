@@ -83,6 +83,7 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
     phys = loop.physical
     crit = phys["criteria"]
     d_sw = float(phys["unberthing"]["switch_distance"])
+    clear_at = d_sw - 1e-9                  # a wall is cleared at -penetration >= this
     clear_within = float(crit["clear_within"])
     clearance = float(crit["recontact_clearance"])
     no_recontact = bool(crit["no_recontact"])
@@ -92,6 +93,9 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
     mode_col = loop.index(f"{loop.ctrl_name}.{spec.mode_state}")
     nw = len(loop.walls)
 
+    # the criteria in evaluate's order: (name, judged, any later one judged)
+    walk = tuple((name, name in judged, any(c in judged for c in CRITERIA[i + 1:]))
+                 for i, name in enumerate(CRITERIA))
     seen = {} if keep_contacts else None
     st = {"berthed": False, "touched": False, "t_dep": None, "clear": None, "away": [False] * nw,
           "recontact": False, "aborted": False}
@@ -135,7 +139,7 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
             st["touched"] = True
         if t_dep is not None:
             if st["clear"] is None:
-                if all(-o.penetration >= d_sw - 1e-9 for o in contacts):
+                if all(-o.penetration >= clear_at for o in contacts):
                     st["clear"] = "pass"
                 elif t > t_dep + clear_within:
                     st["clear"] = "fail"
@@ -146,17 +150,13 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
                         st["recontact"] = True
                     if -o.penetration >= clearance:
                         away[i] = True
-        for name in CRITERIA:
+        for name, is_judged, judged_later in walk:
             d = decided(name)
             if d == "fail":
                 return True
             if d is None:
-                if name in judged:
-                    return False
-                # an undecided criterion that is not judged: it matters only through later judged ones
-                if not any(c in judged for c in CRITERIA[CRITERIA.index(name) + 1:]):
-                    return True
-                return False
+                # an undecided criterion that is not judged matters only through later judged ones
+                return not (is_judged or judged_later)
         return True
 
     def get_state():

@@ -28,9 +28,10 @@ A second level, the *departure prefix*: runs of one wind point that differ only 
 phase under that wind, up to the same kind of step end ``BRANCH_BEFORE + sim.max_step`` before
 the departure, where most of a run's contact events are. The first such run in a worker
 simulates it once (:data:`DEPARTURE_CACHE_SIZE` wind points per process) and each continues from
-its end. The envelope sends the runs of one departure family to one worker as one job
-(:func:`departure_group`, ``run_tasks(group=)``), so that it is simulated once per wind point,
-not once per worker that meets the wind point. The departure is predicted from the thesis supervisor's state at the end of the prefix
+its end; the signals there that come from the plant alone are made once too, the controller's
+per run (:func:`_departure_signals`). The envelope sends the runs of one departure family to one
+worker as one job (:func:`departure_group`, ``run_tasks(group=)``), so that it is simulated once
+per wind point, not once per worker that meets the wind point. The departure is predicted from the thesis supervisor's state at the end of the prefix
 (``quay_time`` after the berthing switch, or ``departure_time``); only the thesis controller on
 docking's plant takes this level, and the same checks as for the first level decide it (the
 run's closed loop must give the same flow map and guards at the departure prefix's points,
@@ -159,9 +160,10 @@ class _Prefix(tuple):
 
     * ``reference``: the prefix loop's flow map and guards at the :data:`CHECK_POINTS` points
       :func:`_same_before` compares (the prefix loop is fixed, so its side of the comparison is);
-    * first level only: ``signals``, ``loop.signals(sol)`` (:func:`_prefix_signals`), and
-      ``rules``, per judged criteria, whether the settled-stop rule fired on the prefix and its
-      state after the prefix's last sample (:func:`_prefix_rule`).
+    * ``signals``: ``loop.signals(sol)`` (first level: :func:`_prefix_signals`; departure level:
+      :func:`_departure_signals`, which reuses only its plant entries);
+    * first level only: ``rules``, per judged criteria, whether the settled-stop rule fired on
+      the prefix and its state after the prefix's last sample (:func:`_prefix_rule`).
     """
 
     def __new__(cls, loop, sol):
@@ -282,7 +284,7 @@ def _wind_free_prefix(loop_p, loop, sol):
                 or not isinstance(lp.controller, DockingController) \
                 or spec is None or spec.make_plant is not None:
             return False
-    if _without_wind_keys(loop_p.config) != _without_wind_keys(loop.config):
+    if not _same_but(loop_p.config, loop.config, lambda k: k in WIND_KEYS):
         return False
     onset = float(loop.plant.wind.onset)
     if float(loop_p.plant.wind.onset) != onset:
@@ -293,10 +295,23 @@ def _wind_free_prefix(loop_p, loop, sol):
     return bool(T.size) and bool(np.all(T < onset))
 
 
-def _without_wind_keys(cfg):
-    out = dict(cfg)
-    out["wind"] = {k: v for k, v in cfg["wind"].items() if f"wind.{k}" not in WIND_KEYS}
-    return out
+_MISSING = object()
+
+
+def _same_but(cfg_a, cfg_b, drop):
+    """The two resolved scenarios are equal but for keys ``section.key`` (or top-level ``key``)
+    for which ``drop`` is true (only the sections that differ are looked into)."""
+    for sec in cfg_a.keys() | cfg_b.keys():
+        a, b = cfg_a.get(sec, _MISSING), cfg_b.get(sec, _MISSING)
+        if a == b:
+            continue
+        if isinstance(a, dict) and isinstance(b, dict):
+            if any(not drop(f"{sec}.{k}") and a.get(k, _MISSING) != b.get(k, _MISSING)
+                   for k in a.keys() | b.keys()):
+                return False
+        elif not drop(sec):
+            return False
+    return True
 
 
 def _prefix_signals(hit, loop, free):
@@ -309,15 +324,18 @@ def _prefix_signals(hit, loop, free):
     return hit.signals
 
 
-def join_signals(Sa, Sb):
-    """The signals of ``join(a, b)`` from those of ``a`` and of ``b`` (``b``'s first sample is ``a``'s last).
+def join_signals(*parts):
+    """The signals of ``join(a, b)`` from those of ``a`` and of ``b`` (``b``'s first sample is ``a``'s last);
+    of ``join(join(a, b), c)`` from those of ``a``, ``b`` and ``c``, and so on.
 
     Every entry of :meth:`docking.closed_loop.ClosedLoop.signals` is a per-sample function of
     the state, so ``signals(join(a, b))`` is row-wise ``signals(a)`` followed by ``signals(b)[1:]``.
     """
-    if set(Sa) != set(Sb):
-        raise ValueError(f"the two signal sets have different keys: {sorted(set(Sa) ^ set(Sb))}")
-    return {k: np.concatenate([np.asarray(Sa[k]), np.asarray(Sb[k])[1:]]) for k in Sa}
+    first = parts[0]
+    for S in parts[1:]:
+        if set(S) != set(first):
+            raise ValueError(f"the signal sets have different keys: {sorted(set(first) ^ set(S))}")
+    return {k: np.concatenate([np.asarray(first[k])] + [np.asarray(S[k])[1:] for S in parts[1:]]) for k in first}
 
 
 def _prefix_rule(hit, loop, stop_rule, free):
@@ -385,7 +403,8 @@ def _departure_time(loop, pre):
 
 
 def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
-    """The run's departure prefix (a solution continuing ``hit.sol`` to ``departure - BRANCH_BEFORE``), or None."""
+    """The run's departure prefix, or None: a :class:`_Prefix` whose solution continues ``hit.sol``
+    to ``departure - BRANCH_BEFORE``."""
     import hybrid
     pre = hit.sol
     t_dep = _departure_time(loop, pre)
@@ -412,7 +431,37 @@ def _departure_prefix(scenario_name, overrides, hit, loop, t_end):
         return None
     if loop_m is not loop and not _same_before(loop_m, loop, mid, dep.reference):
         return None
-    return mid
+    return dep
+
+
+def _same_plant(loop_a, loop_b):
+    """True when the two closed loops' plants give the same per-sample signals
+    (:data:`docking.closed_loop.ClosedLoop.PLANT_SIGNALS`) at every state: provably, not by sampling.
+
+    Both must be docking's own plant (:class:`docking.plant.Plant`, made by
+    :func:`docking.plant.make_plant` from the resolved scenario: no controller's ``make_plant``)
+    and the two resolved scenarios must differ in nothing but :data:`DEPARTURE_KEYS` (checked
+    here; a departure family is such a set), which configure the controller's departure and which
+    ``make_plant`` does not read. The controller's entries (``tau_c``, ``tau_pid``) may differ:
+    the thesis's hold at the quay reads the feed-forward's ``unberthing.*`` settings.
+    """
+    from ..plant import Plant
+    for lp in (loop_a, loop_b):
+        spec = lp.controller_spec
+        if type(lp.plant) is not Plant or spec is None or spec.make_plant is not None:
+            return False
+    return _same_but(loop_a.config, loop_b.config, lambda k: k.startswith(DEPARTURE_KEYS))
+
+
+def _departure_signals(dep, loop):
+    """``loop.signals(dep.sol)``, the departure prefix's plant entries made once per prefix (with
+    its own loop, kept in ``dep.signals``) where :func:`_same_plant` allows; the controller's are
+    ``loop``'s own."""
+    if not _same_plant(dep.loop, loop):
+        return loop.signals(dep.sol)
+    if dep.signals is None:
+        dep.signals = dep.loop.signals(dep.sol)
+    return dep.signals if loop is dep.loop else loop.signals(dep.sol, plant_from=dep.signals)
 
 
 def _branched(scenario_name, overrides, stop_when):
@@ -457,20 +506,24 @@ def _branched(scenario_name, overrides, stop_when):
             kw["stop"] = rule
     t_end = float(sim["t_end"])
     start = pre
-    mid = _departure_prefix(scenario_name, overrides, hit, loop, t_end) if DEPARTURE_PREFIX else None
-    if mid is not None:
+    dep = _departure_prefix(scenario_name, overrides, hit, loop, t_end) if DEPARTURE_PREFIX else None
+    if dep is not None:
         state = rule.get_state() if rule is not None else None
-        if rule is not None and _feed(rule, mid):
+        if rule is not None and _feed(rule, dep.sol):
             rule.set_state(state)        # decided under the wind at the quay: continue from the prefix
-            mid = None
+            dep = None
         else:
-            start = mid
+            start = dep.sol
             STATS["from_departure"] += 1
-    rest = hybrid.solve(loop.system, start, t_end, 100_000 - int(start.j_final), check=False, **kw)
-    if mid is not None:
-        rest = join(mid, rest)
+    after = hybrid.solve(loop.system, start, t_end, 100_000 - int(start.j_final), check=False, **kw)
+    parts = [_prefix_signals(hit, loop, free)]
+    rest = after
+    if dep is not None:
+        parts.append(_departure_signals(dep, loop))
+        rest = join(dep.sol, after)
     sol = join(pre, rest)
-    S = join_signals(_prefix_signals(hit, loop, free), loop.signals(rest, contacts=getattr(rule, "contacts", None)))
+    parts.append(loop.signals(after, contacts=getattr(rule, "contacts", None)))
+    S = join_signals(*parts)
     m = metrics.compute(loop, sol, S)
     ok, crit, why = metrics.evaluate(loop, judged_solution(sol), m, S)
     return RunResult(cfg["name"], cfg, loop, sol, m, ok, crit, why, time.perf_counter() - t0, S)

@@ -155,12 +155,14 @@ def test_departure_prefix_refused_where_the_quay_phase_differs():
     loop = closed_loop.build(cfg)
     hit = fast._prefix(BASE, runs[0], cfg, fast._branch_time(cfg["wind"]["onset"], cfg["sim"]))
     fast._DEP_CACHE.clear()
-    mid = fast._departure_prefix(BASE, runs[0], hit, loop, 400.0)
+    dep = fast._departure_prefix(BASE, runs[0], hit, loop, 400.0)
+    assert isinstance(dep, fast._Prefix) and dep.loop is loop
+    mid = dep.sol
     t_dep = docking.run(BASE, runs[0]).metrics["unberthing_start"]
     # it ends at a step end at least max_step + BRANCH_BEFORE before the departure, at most BRANCH_BEFORE
     assert mid is not None and fast._branch_time(t_dep, cfg["sim"]) <= mid.t_final <= t_dep - fast.BRANCH_BEFORE
     other = closed_loop.build(scenario.load(BASE, runs[1]))
-    assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is mid        # the same quay phase
+    assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is dep        # the same quay phase
     other.controller.hold = False       # holds differently at the quay: must not continue from it
     assert fast._departure_prefix(BASE, runs[1], hit, other, 400.0) is None
 

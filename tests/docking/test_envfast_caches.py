@@ -95,6 +95,13 @@ def test_join_signals_is_signals_of_join(branched):
                                      loop.signals(rest)), loop.signals(joined))
     with pytest.raises(ValueError, match="keys"):
         fast.join_signals({"t": pre.t}, {"t": rest.t, "j": rest.j})
+    # three parts, each continuing the previous one
+    more = hybrid.solve(loop.system, rest, rest.t_final + 10.0, 1000, check=False, **fast._solve_kw(loop))
+    assert more.t.size > 5
+    _same_signals(fast.join_signals(loop.signals(pre), loop.signals(rest), loop.signals(more)),
+                  loop.signals(fast.join(joined, more)))
+    with pytest.raises(ValueError, match="keys"):
+        fast.join_signals({"t": pre.t}, {"t": rest.t}, {"t": more.t, "j": more.j})
 
 
 def test_signals_equal_the_per_sample_reference(branched):
@@ -194,7 +201,9 @@ def test_settle_rule_not_copied_where_the_prefix_differs(branched):
     fresh_other = fast._Prefix(closed_loop.build(scenario.load(BASE, {"control.controller":
                                                                       "tests.docking.own_controller:TRANSIT"})),
                                hit.sol)
-    rule, fired = fast._prefix_rule(fresh_other, own, None, fast._wind_free_prefix(fresh_other.loop, own, hit.sol))
+    free = fast._wind_free_prefix(fresh_other.loop, own, hit.sol)
+    assert not free
+    rule, fired = fast._prefix_rule(fresh_other, own, None, free)
     assert fresh_other.rules == {} and rule is not None
     ref = settled_stop(own, None)
     assert fired == fast._feed(ref, hit.sol) and rule.get_state() == ref.get_state()
@@ -324,3 +333,59 @@ def test_ctrl_input_rows_follow_the_resolved_wiring():
     assert ranged.input_sources(loop.ctrl_name) == (("plant", 0, m),)
     with pytest.raises(Exception, match="no subsystem"):
         loop.system.input_sources("nothing")
+
+
+def test_departure_signals_share_the_plant_entries():
+    from docking.envelope.methods import parse_methods
+    judged = OPERATIONS["unberthing"].judged
+    defaults, forced = operation_overrides("unberthing", BASE)
+    wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
+    runs = [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods("UNB1:0.5,UNB2:SW1:ff")]
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+    res = [fast._branched(BASE, ov, ("settled", tuple(judged))) for ov in runs]
+    (dep,) = fast._DEP_CACHE.values()
+    assert dep.signals is not None and dep.loop is res[0].loop
+    for r in res:                                    # the same signals as computed afresh
+        _same_signals(r.signals, r.loop.signals(r.solution))
+        m = metrics.compute(r.loop, r.solution, r.loop.signals(r.solution))
+        assert repr(m) == repr(r.metrics)
+    # the second method takes the departure prefix's plant entries (the same arrays), and computes
+    # its own controller's
+    a, b = res[0].loop, res[1].loop
+    assert fast._same_plant(a, b)
+    S = fast._departure_signals(dep, b)
+    for k in closed_loop.ClosedLoop.PLANT_SIGNALS:
+        assert S[k] is dep.signals[k]
+    _same_signals(S, b.signals(dep.sol))
+    assert fast._departure_signals(dep, a) is dep.signals
+    # only the plant's entries are taken: a controller that holds otherwise at the quay gives its
+    # own commands
+    b.controller.hold = False
+    S = fast._departure_signals(dep, b)
+    assert not np.array_equal(S["tau_c"], dep.signals["tau_c"])
+    _same_signals(S, b.signals(dep.sol))
+    # not the same plant: another quay model, another controller; the signals are the loop's own
+    rigid = closed_loop.build(scenario.load(BASE, {**runs[1], "quay.model": "rigid"}))
+    own = closed_loop.build(scenario.load(BASE, {**runs[1],
+                                                 "control.controller": "tests.docking.own_controller:TRANSIT"}))
+    assert not fast._same_plant(a, rigid) and not fast._same_plant(a, own)
+    S = fast._departure_signals(dep, rigid)
+    assert all(S[k] is not dep.signals[k] for k in closed_loop.ClosedLoop.PLANT_SIGNALS)
+    _same_signals(S, rigid.signals(dep.sol))
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+
+
+def test_same_but():
+    a = {"name": "x", "wind": {"speed": 1.0, "onset": 180.0}, "unberthing": {"method": "UNB1"}}
+    b = {"name": "x", "wind": {"speed": 2.0, "onset": 180.0}, "unberthing": {"method": "UNB2"}}
+    wind = lambda k: k in fast.WIND_KEYS                      # noqa: E731
+    dep = lambda k: k.startswith(fast.DEPARTURE_KEYS)         # noqa: E731
+    assert fast._same_but(a, a, wind) and not fast._same_but(a, b, wind) and not fast._same_but(a, b, dep)
+    assert fast._same_but(a, {**b, "unberthing": a["unberthing"]}, wind)
+    assert fast._same_but(a, {**b, "wind": a["wind"]}, dep)
+    assert not fast._same_but(a, {**a, "wind": {"speed": 1.0, "onset": 100.0}}, wind)
+    assert not fast._same_but(a, {**a, "wind": {"speed": 1.0}}, wind)          # a key missing
+    assert not fast._same_but(a, {**a, "name": "y"}, wind) and not fast._same_but(a, {**a, "extra": 1}, wind)
+    assert fast._same_but({**a, "speed": 1}, a, lambda k: k == "speed")       # a top-level key
