@@ -91,9 +91,17 @@ def test_join_signals_is_signals_of_join(branched):
     rest = hybrid.solve(loop.system, pre, pre.t_final + 30.0, 1000, check=False, **fast._solve_kw(loop))
     assert rest.t.size > 10
     joined = fast.join(pre, rest)
-    _same_signals(fast.join_signals(fast._prefix_signals(hit, loop), loop.signals(rest)), loop.signals(joined))
+    _same_signals(fast.join_signals(fast._prefix_signals(hit, loop, fast._wind_free_prefix(hit.loop, loop, pre)),
+                                     loop.signals(rest)), loop.signals(joined))
     with pytest.raises(ValueError, match="keys"):
         fast.join_signals({"t": pre.t}, {"t": rest.t, "j": rest.j})
+    # three parts, each continuing the previous one
+    more = hybrid.solve(loop.system, rest, rest.t_final + 10.0, 1000, check=False, **fast._solve_kw(loop))
+    assert more.t.size > 5
+    _same_signals(fast.join_signals(loop.signals(pre), loop.signals(rest), loop.signals(more)),
+                  loop.signals(fast.join(joined, more)))
+    with pytest.raises(ValueError, match="keys"):
+        fast.join_signals({"t": pre.t}, {"t": rest.t}, {"t": more.t, "j": more.j})
 
 
 def test_signals_equal_the_per_sample_reference(branched):
@@ -142,7 +150,7 @@ def test_prefix_products_not_reused_where_they_could_differ(branched):
     assert not fast._wind_free_prefix(own, own, hit.sol)
     # not reusable: computed afresh with the run's own loop, and nothing is cached
     fresh = fast._Prefix(hit.loop, fast.join(hit.sol, longer))
-    S = fast._prefix_signals(fresh, loop)
+    S = fast._prefix_signals(fresh, loop, fast._wind_free_prefix(fresh.loop, loop, fresh.sol))
     assert fresh.signals is None
     _same_signals(S, loop.signals(fresh.sol))
 
@@ -168,7 +176,9 @@ def test_settle_rule_state_copy_is_feeding_the_prefix(branched):
     rest = hybrid.solve(loop.system, pre, 250.0, 1000, check=False, **fast._solve_kw(loop))
     fed = settled_stop(loop, judged)
     fired_fed = fast._feed(fed, pre)
-    copied, fired = fast._prefix_rule(hit, loop, _stop_rule(("settled", judged)))
+    free = fast._wind_free_prefix(hit.loop, loop, pre)
+    assert free
+    copied, fired = fast._prefix_rule(hit, loop, _stop_rule(("settled", judged)), free)
     assert fired == fired_fed and copied.get_state() == fed.get_state()
     at_prefix = fed.get_state()
     assert (None if judged is None else tuple(sorted(judged))) in hit.rules
@@ -177,7 +187,7 @@ def test_settle_rule_state_copy_is_feeding_the_prefix(branched):
     seq_cp = [copied(rest.x[k], float(rest.t[k]), int(rest.j[k])) for k in range(1, rest.t.size)]
     assert seq_fed == seq_cp and fed.get_state() == copied.get_state()
     assert fed.get_state()["t_dep"] is not None and at_prefix["t_dep"] is None   # the state moved ...
-    again, _ = fast._prefix_rule(hit, loop, judged)           # ... not the cached one (a copy was taken)
+    again, _ = fast._prefix_rule(hit, loop, judged, free)     # ... not the cached one (a copy was taken)
     assert again.get_state() == at_prefix
     with pytest.raises(ValueError, match="state"):
         copied.set_state({"berthed": True})
@@ -191,11 +201,13 @@ def test_settle_rule_not_copied_where_the_prefix_differs(branched):
     fresh_other = fast._Prefix(closed_loop.build(scenario.load(BASE, {"control.controller":
                                                                       "tests.docking.own_controller:TRANSIT"})),
                                hit.sol)
-    rule, fired = fast._prefix_rule(fresh_other, own, None)
+    free = fast._wind_free_prefix(fresh_other.loop, own, hit.sol)
+    assert not free
+    rule, fired = fast._prefix_rule(fresh_other, own, None, free)
     assert fresh_other.rules == {} and rule is not None
     ref = settled_stop(own, None)
     assert fired == fast._feed(ref, hit.sol) and rule.get_state() == ref.get_state()
-    rule2, _ = fast._prefix_rule(fresh, own, None)
+    rule2, _ = fast._prefix_rule(fresh, own, None, fast._wind_free_prefix(fresh.loop, own, hit.sol))
     assert None in fresh.rules and rule2.get_state() == ref.get_state()
 
 
@@ -230,7 +242,7 @@ def test_signals_reuse_the_rules_contacts(branched):
     _, _, hit = branched
     judged = tuple(OPERATIONS["unberthing"].judged)
     loop = closed_loop.build(scenario.load(BASE, _ov(3.0, 0.0)))
-    rule, fired = fast._prefix_rule(hit, loop, judged)
+    rule, fired = fast._prefix_rule(hit, loop, judged, fast._wind_free_prefix(hit.loop, loop, hit.sol))
     assert not fired and isinstance(rule.contacts, dict)
     assert settled_stop(loop, judged).contacts is None              # kept only when asked
     rest = hybrid.solve(loop.system, hit.sol, 260.0, 1000, check=False, stop=rule, **fast._solve_kw(loop))
@@ -263,3 +275,117 @@ def test_observer_runs_with_another_seed_are_not_branched():
     assert fast._branched(BASE, {**ov, "wind.seed": 1}, None) is not None     # makes the prefix
     assert fast._branched(BASE, {**ov, "wind.seed": 2}, None) is None         # its noise differs
     assert fast._branched(BASE, {**ov, "wind.seed": 1, "wind.speed": 4.0}, None) is not None
+
+
+def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_reference(monkeypatch):
+    from docking.envelope.methods import parse_methods
+    judged = OPERATIONS["unberthing"].judged
+    defaults, forced = operation_overrides("unberthing", BASE)
+    wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
+    runs = [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods("UNB1:0.5,UNB2:SW1")]
+    free_calls, value_calls = [], []
+    wind_free, values_at = fast._wind_free_prefix, fast._values_at
+    monkeypatch.setattr(fast, "_wind_free_prefix", lambda *a: free_calls.append(a) or wind_free(*a))
+    monkeypatch.setattr(fast, "_values_at", lambda *a: value_calls.append(a) or values_at(*a))
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+    before = dict(fast.STATS)
+    for ov in runs:
+        assert fast._branched(BASE, ov, ("settled", tuple(judged))) is not None
+    assert len(free_calls) == len(runs)                               # once per branched run
+    assert fast.STATS["from_departure"] - before["from_departure"] == len(runs)
+    # a first-level entry per method (the unberthing keys are not wind keys), one departure entry
+    # for the wind point, all _Prefix objects, each with its reference made once, on first use (the
+    # departure entry's by the second method: its maker continues it with its own loop, unchecked)
+    (first_a, first_b), (dep,) = fast._CACHE.values(), fast._DEP_CACHE.values()
+    assert all(isinstance(e, fast._Prefix) for e in (first_a, first_b, dep))
+    assert all(a[1] is e.sol for a, e in zip(value_calls, (first_a, first_b, dep)))
+    assert dep.reference is dep.reference and len(value_calls) == 3
+    assert fast._same_before(dep.loop, dep.loop, dep.sol, dep.reference)
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+
+
+def test_ctrl_input_rows_follow_the_resolved_wiring():
+    from hybrid.composite import connect
+    loop = closed_loop.build(scenario.load(BASE))
+    m = loop.ctrl_subsystem.input_dim
+    assert loop.system.input_sources(loop.ctrl_name) == (("plant", 0, m),)
+    assert loop.system.input_sources("plant") == ((loop.ctrl_name, 0, 3),)
+    assert loop._ctrl_input_rows() == list(range(m))
+    obs = closed_loop.build(scenario.load(BASE, {"control.observer": True}))
+    assert any(src == "observer" for src, _, _ in obs.system.input_sources(obs.ctrl_name))
+    assert obs._ctrl_input_rows() is None
+    # the same blocks with two controller inputs crossed: not the plant output's leading rows
+    names = loop.ctrl_subsystem.input_names
+    conn = {"plant.u": f"{loop.ctrl_name}.y"}
+    conn.update({f"{loop.ctrl_name}.{s}": f"plant.{s}" for s in names})
+    conn[f"{loop.ctrl_name}.{names[0]}"], conn[f"{loop.ctrl_name}.{names[1]}"] = f"plant.{names[1]}", f"plant.{names[0]}"
+    crossed = connect([loop.plant_subsystem, loop.ctrl_subsystem], conn, signals="list")
+    assert crossed.input_sources(loop.ctrl_name)[:2] == (("plant", 1, 2), ("plant", 0, 1))
+    other = closed_loop.ClosedLoop(loop.config, loop.physical, crossed, loop.x0, loop.plant, loop.controller,
+                                   loop.walls, loop.vessel, spec=loop.controller_spec, ctrl_name=loop.ctrl_name,
+                                   ctrl_sub=loop.ctrl_subsystem, plant_subsystem=loop.plant_subsystem)
+    assert other._ctrl_input_rows() is None
+    # wired by index range instead of by name: the same resolved wiring, the same rows
+    ranged = connect([loop.plant_subsystem, loop.ctrl_subsystem],
+                     {"plant.u": f"{loop.ctrl_name}.y", f"{loop.ctrl_name}.u": f"plant.y[0:{m}]"}, signals="list")
+    assert ranged.input_sources(loop.ctrl_name) == (("plant", 0, m),)
+    with pytest.raises(Exception, match="no subsystem"):
+        loop.system.input_sources("nothing")
+
+
+def test_departure_signals_share_the_plant_entries():
+    from docking.envelope.methods import parse_methods
+    judged = OPERATIONS["unberthing"].judged
+    defaults, forced = operation_overrides("unberthing", BASE)
+    wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
+    runs = [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods("UNB1:0.5,UNB2:SW1:ff")]
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+    res = [fast._branched(BASE, ov, ("settled", tuple(judged))) for ov in runs]
+    (dep,) = fast._DEP_CACHE.values()
+    assert dep.signals is not None and dep.loop is res[0].loop
+    for r in res:                                    # the same signals as computed afresh
+        _same_signals(r.signals, r.loop.signals(r.solution))
+        m = metrics.compute(r.loop, r.solution, r.loop.signals(r.solution))
+        assert repr(m) == repr(r.metrics)
+    # the second method takes the departure prefix's plant entries (the same arrays), and computes
+    # its own controller's
+    a, b = res[0].loop, res[1].loop
+    assert fast._same_plant(a, b)
+    S = fast._departure_signals(dep, b)
+    for k in closed_loop.ClosedLoop.PLANT_SIGNALS:
+        assert S[k] is dep.signals[k]
+    _same_signals(S, b.signals(dep.sol))
+    assert fast._departure_signals(dep, a) is dep.signals
+    # only the plant's entries are taken: a controller that holds otherwise at the quay gives its
+    # own commands
+    b.controller.hold = False
+    S = fast._departure_signals(dep, b)
+    assert not np.array_equal(S["tau_c"], dep.signals["tau_c"])
+    _same_signals(S, b.signals(dep.sol))
+    # not the same plant: another quay model, another controller; the signals are the loop's own
+    rigid = closed_loop.build(scenario.load(BASE, {**runs[1], "quay.model": "rigid"}))
+    own = closed_loop.build(scenario.load(BASE, {**runs[1],
+                                                 "control.controller": "tests.docking.own_controller:TRANSIT"}))
+    assert not fast._same_plant(a, rigid) and not fast._same_plant(a, own)
+    S = fast._departure_signals(dep, rigid)
+    assert all(S[k] is not dep.signals[k] for k in closed_loop.ClosedLoop.PLANT_SIGNALS)
+    _same_signals(S, rigid.signals(dep.sol))
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+
+
+def test_same_but():
+    a = {"name": "x", "wind": {"speed": 1.0, "onset": 180.0}, "unberthing": {"method": "UNB1"}}
+    b = {"name": "x", "wind": {"speed": 2.0, "onset": 180.0}, "unberthing": {"method": "UNB2"}}
+    wind = lambda k: k in fast.WIND_KEYS                      # noqa: E731
+    dep = lambda k: k.startswith(fast.DEPARTURE_KEYS)         # noqa: E731
+    assert fast._same_but(a, a, wind) and not fast._same_but(a, b, wind) and not fast._same_but(a, b, dep)
+    assert fast._same_but(a, {**b, "unberthing": a["unberthing"]}, wind)
+    assert fast._same_but(a, {**b, "wind": a["wind"]}, dep)
+    assert not fast._same_but(a, {**a, "wind": {"speed": 1.0, "onset": 100.0}}, wind)
+    assert not fast._same_but(a, {**a, "wind": {"speed": 1.0}}, wind)          # a key missing
+    assert not fast._same_but(a, {**a, "name": "y"}, wind) and not fast._same_but(a, {**a, "extra": 1}, wind)
+    assert fast._same_but({**a, "speed": 1}, a, lambda k: k == "speed")       # a top-level key
