@@ -316,22 +316,19 @@ def current_load_estimate(plant):
     damping on the relative velocity (docking/plant.py): the load is
     ``D(nu) nu - D(nu_r) nu_r``, ``nu_r = nu - R^T v_c``. The controller is given the current
     itself (as the thesis's feed-forward is given the true wind load, section 5.1.4) and the
-    vessel's damping model, and evaluates the same expression on the velocity it measures.
+    vessel's damping model, and evaluates the same expression (:func:`docking.wind.current_load`)
+    on the velocity it measures.
     """
     cur = getattr(plant, "current", (0.0, 0.0))
     if cur == (0.0, 0.0):
         return None
     from .supervisor import CTRL_INPUT
-    from .wind import relative_velocity
-    vd = plant.quay.vd          # the vessel dynamics the plant and its quay share (damping D(nu))
+    from .wind import current_load
+    hydro = plant.quay.vd.hydro  # the damping D(nu) nu of the vessel dynamics the plant and its quay share
     i_u, i_v, i_r, i_psi = (CTRL_INPUT.index(k) for k in ("u_b", "v_b", "r_b", "psi"))
 
     def env_load(ul):
-        u, v, r, psi = ul[i_u], ul[i_v], ul[i_r], ul[i_psi]
-        ur, vr = relative_velocity(u, v, psi, *cur)
-        h0 = vd.hydro(u, v, r)
-        h1 = vd.hydro(ur, vr, r)
-        return (h0[0] - h1[0], h0[1] - h1[1], h0[2] - h1[2])
+        return current_load(hydro, ul[i_u], ul[i_v], ul[i_r], ul[i_psi], *cur)
     return env_load
 
 

@@ -278,11 +278,9 @@ def test_observer_runs_with_another_seed_are_not_branched():
 
 
 def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_reference(monkeypatch):
-    from docking.envelope.methods import parse_methods
     judged = OPERATIONS["unberthing"].judged
-    defaults, forced = operation_overrides("unberthing", BASE)
     wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
-    runs = [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods("UNB1:0.5,UNB2:SW1")]
+    runs = [point_overrides(BASE, m, wind) for m in "UNB1:0.5,UNB2:SW1".split(",")]
     free_calls, value_calls = [], []
     wind_free, values_at = fast._wind_free_prefix, fast._values_at
     monkeypatch.setattr(fast, "_wind_free_prefix", lambda *a: free_calls.append(a) or wind_free(*a))
@@ -336,11 +334,9 @@ def test_ctrl_input_rows_follow_the_resolved_wiring():
 
 
 def test_departure_signals_share_the_plant_entries():
-    from docking.envelope.methods import parse_methods
     judged = OPERATIONS["unberthing"].judged
-    defaults, forced = operation_overrides("unberthing", BASE)
     wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
-    runs = [{**defaults, **m.overrides, **forced, **wind} for m in parse_methods("UNB1:0.5,UNB2:SW1:ff")]
+    runs = [point_overrides(BASE, m, wind) for m in "UNB1:0.5,UNB2:SW1:ff".split(",")]
     fast._CACHE.clear()
     fast._DEP_CACHE.clear()
     res = [fast._branched(BASE, ov, ("settled", tuple(judged))) for ov in runs]
@@ -389,3 +385,33 @@ def test_same_but():
     assert not fast._same_but(a, {**a, "wind": {"speed": 1.0}}, wind)          # a key missing
     assert not fast._same_but(a, {**a, "name": "y"}, wind) and not fast._same_but(a, {**a, "extra": 1}, wind)
     assert fast._same_but({**a, "speed": 1}, a, lambda k: k == "speed")       # a top-level key
+
+
+def test_the_plant_reads_no_departure_key():
+    """_same_plant rests on make_plant not reading the unberthing.* keys (DEPARTURE_KEYS): plants
+    built from scenarios that differ in every one of them give the same maps, bit for bit, at
+    every sample of a run with wind, contact and a departure."""
+    from docking.envelope.methods import parse_methods
+    other = {"unberthing.reset_distance": 0.3, "unberthing.switch_distance": 0.9,
+             "unberthing.feedforward_accuracy": 0.8, "unberthing.feedforward_bias": [0.1, -0.1, 0.05],
+             "unberthing.keep_compensation": False, "unberthing.reset_from": "quay"}
+    wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
+    methods = parse_methods("UNB1:0.5,UNB1:adaptive,UNB2:SW1:ff")
+    loops = [closed_loop.build(scenario.load(BASE, {**m.overrides, **wind, **extra}))
+             for m in methods for extra in ({}, other)]
+    assert len({repr(sorted(lp.config["unberthing"].items())) for lp in loops}) == len(loops)
+    sol = loops[0].solve()
+    X = np.asarray(sol.x)[:, loops[0].plant_slice]
+    assert sol.jump_count > 0 and X.shape[0] > 50
+    u = np.array([1.0, -2.0, 0.5])
+    ref = loops[0]
+    for lp in loops[1:]:
+        assert fast._same_plant(ref, lp)
+        assert np.array_equal(lp.x0[lp.plant_slice], ref.x0[ref.plant_slice])
+        for xp in X:
+            xl = xp.tolist()
+            for fn in ("wind_body", "contact_force", "output"):
+                assert getattr(lp.plant, fn)(xl) == getattr(ref.plant, fn)(xl), fn
+            assert np.array_equal(lp.plant.flow(xp, u), ref.plant.flow(xp, u))
+            assert [(o.penetration, o.in_contact) for o in lp.plant.contact(xl)] == \
+                [(o.penetration, o.in_contact) for o in ref.plant.contact(xl)]
