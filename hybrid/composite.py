@@ -503,7 +503,7 @@ class CompositeSystem(HybridSystem):
         self._lists = False          # True while generating the hot-path functions in list mode
         self.subsystems = subs
         self.jump_tol = float(jump_tol)
-        self._jumpers_memo = None          # (key, answer) of the last _jumpers call
+        self._jumpers_memo = None          # (key, (inputs, D guard values)) kept by the last _jump
         self._by_name = by_name
         N = len(subs)
 
@@ -779,25 +779,25 @@ class CompositeSystem(HybridSystem):
         """``(inputs, jumpers)`` at ``x``: every subsystem's input and the subsystems that jump (in
         their own D within ``tol``; if none is, those nearest to it). :meth:`_jump` and
         :meth:`jump_label` share it, so the solver's label of a jump does not evaluate the inputs
-        and guards a second time: :meth:`_jump` keeps its answer (``keep``) and the next call takes
-        it (only if at the same ``x, t, j, tol``)."""
+        and guards a second time: :meth:`_jump` keeps the inputs and guard values (``keep``) and
+        the next call takes them (only if at the same ``x, t, j``; its ``tol`` may differ, e.g. the
+        solver's ``set_tol``)."""
         x = np.asarray(x, dtype=float)
-        key = (x.tobytes(), float(t), int(j), float(tol))
+        key = (x.tobytes(), float(t), int(j))
         memo, self._jumpers_memo = self._jumpers_memo, None
         if memo is not None and memo[0] == key:
-            if keep:
-                self._jumpers_memo = memo
-            return memo[1]
-        subs = self.subsystems
-        us = self._all_inputs_fn(x, t, j)
-        values = [-math.inf if subs[k].jump_set.constant is True else
-                  self._sub_guard(k, "jump", x[self._slices[k]], us[k], t) for k in self._d_parts]
+            us, values = memo[1]
+        else:
+            subs = self.subsystems
+            us = self._all_inputs_fn(x, t, j)
+            values = [-math.inf if subs[k].jump_set.constant is True else
+                      self._sub_guard(k, "jump", x[self._slices[k]], us[k], t) for k in self._d_parts]
+        if keep:
+            self._jumpers_memo = (key, (us, values))
         jumpers = [k for k, v in zip(self._d_parts, values) if v <= tol]
         if not jumpers and values:
             vmin = min(values)
             jumpers = [k for k, v in zip(self._d_parts, values) if v <= vmin + tol]
-        if keep:
-            self._jumpers_memo = (key, (us, jumpers))
         return us, jumpers
 
     def _jump(self, x, t, j):

@@ -340,6 +340,27 @@ class TestIndependentJumps:
         assert sol.jump_count == counts["fast"] + counts["slow"] - n_common
 
 
+    def test_the_label_of_a_jump_reuses_its_inputs_and_guard_values_at_any_tol(self):
+        # slow's D guard is 1e-7: outside jump_tol (1e-9), inside a label's tol of 1e-6
+        calls = []
+
+        def out(x):
+            calls.append(1)
+            return x
+
+        c = HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, out, state_dim=1,
+                            output_dim=1, name="clock")
+        loop = connect([c, zero_order_hold(0.2, 1, name="fast"), zero_order_hold(0.3, 1, name="slow")],
+                       {"fast.u": "clock.y", "slow.u": "clock.y"})
+        x = loop.initial_state(clock=[0.5], fast=[0.0, 0.2], slow=[0.0, 0.3 - 1e-7])
+        xp = loop.jump(x)
+        assert loop.jump_counts(xp) == {"clock": 0, "fast": 1, "slow": 0}
+        n = len(calls)
+        assert loop.jump_label(x, tol=1e-6) == "fast & slow" and len(calls) == n    # the jump's values
+        assert loop.jump_label(x, tol=1e-6) == "fast & slow" and len(calls) > n     # taken once
+        assert loop.jump_label(x) == "fast"
+
+
 class TestInputDependentSets:
     """Thermostat: the heater's C and D depend on its input (the room temperature)."""
 
