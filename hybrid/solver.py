@@ -575,7 +575,7 @@ class _Run:
                 if t >= self.tf:
                     cause, message = TerminationCause.T_END, f"reached t_end={self.tf:g}"
                     break
-                outcome, t_new, x_new, info = self._flow(t, x, j, seg_t, seg_x, seg_dense, d_outside_start)
+                outcome, t_new, x_new, info = self._flow(t, x, j, seg_t, seg_x, seg_dense, d_outside_start, gd)
                 t, x = t_new, x_new
                 if outcome == _F_END:
                     cause, message = info
@@ -586,8 +586,10 @@ class _Run:
                     cause, message = TerminationCause.T_END, f"reached t_end={self.tf:g}"
                     break
                 if outcome == _F_ENTER_D:
+                    # in C and D: the next decision reads neither guard value (a random-priority flow
+                    # from here evaluates the D guard itself: None is "not known")
                     in_c, in_d = True, True
-                    gc, gd = self._gc(x, t, j), self._gd(x, t, j)
+                    gc = gd = None
                     continue
                 # left C: jump if in D (event-located points count with tolerance)
                 gc = self._gc(x, t, j)
@@ -622,7 +624,7 @@ class _Run:
             j += 1
             x = x_plus
             seg_t, seg_x, seg_dense = [t], [x], []
-            if not np.all(np.isfinite(x)):
+            if not _finite(x):
                 cause = TerminationCause.NONFINITE
                 message = (f"the jump map returned a non-finite state at t={t:.17g}, j={j - 1}: {x.tolist()} "
                            f"(from x={x_minus.tolist()})")
@@ -655,7 +657,7 @@ class _Run:
                 j += 1
                 seg_t, seg_x, seg_dense = [t], [x], []
                 self._flows.clear(); self._burst = 0; self._burst_seen.clear()
-                if not np.all(np.isfinite(x)):
+                if not _finite(x):
                     cause, message = TerminationCause.NONFINITE, f"on_zeno returned a non-finite state {x.tolist()}"
                     break
             if self._stopped(x, t, j):
@@ -735,8 +737,10 @@ class _Run:
         return _F_END, t, y, (TerminationCause.STEP_LIMIT,
                               f"max_steps={self.max_steps} ODE steps taken at t={t:.17g}, j={j}, x={xs}")
 
-    def _flow(self, t0, x0, j, seg_t, seg_x, seg_dense, d_outside_start):
-        """Integrate from (t0, x0) until an event, t_end, or failure. Appends samples to seg_*."""
+    def _flow(self, t0, x0, j, seg_t, seg_x, seg_dense, d_outside_start, gd0=None):
+        """Integrate from (t0, x0) until an event, t_end, or failure. Appends samples to seg_*.
+
+        ``gd0``: the D guard at ``(x0, t0, j)`` as :meth:`_gd` gave it, or None if not known."""
         f = self.f
         shape = x0.shape
         small_n = x0.size <= 8
@@ -799,7 +803,7 @@ class _Run:
         graze = self.graze and check_d
         # the last two D-guard samples (t, value, evaluator): an interior minimum means the rate changed sign
         if graze and d_outside:
-            ga = (t0, float(hd(x0, t0, j)), None)
+            ga = (t0, float(hd(x0, t0, j)) if gd0 is None else gd0, None)
             gb = None
         else:
             ga = gb = None

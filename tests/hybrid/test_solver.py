@@ -1,5 +1,6 @@
 """Semantics of hybrid.solve: events, restarts, priorities, terminations, validation."""
 
+import collections
 import math
 
 import numpy as np
@@ -50,6 +51,23 @@ class TestRestart:
         sol = solve(H, [0.0], (0.0, 1.0))
         assert sol.termination is TerminationCause.NOT_IN_C_OR_D
         assert "at once" in sol.message and sol.t_final == 0.0
+
+
+class TestJumpBookkeeping:
+    def test_guard_values_known_at_a_jump_are_not_evaluated_again(self):
+        # D's guard at the located pre-jump state: by the location and the jump's label only (not
+        # again for the next decision, which is "jump"); at the post-jump state once, for the
+        # decision and the next flow's grazing check both
+        seen = collections.Counter()
+
+        def h(x):
+            seen[np.asarray(x).tobytes()] += 1
+            return x[0]
+
+        sol = solve(ball(Sublevel(h) & Sublevel(lambda x: x[1])), [1.0, 0.0], (0.0, 3.0))
+        assert sol.jump_count == 6 and sol.termination is TerminationCause.T_END
+        assert [seen[x.tobytes()] for x in sol.pre_jump_states] == [2] * 6
+        assert [seen[x.tobytes()] for x in sol.post_jump_states] == [1] * 6
 
 
 class TestEvents:
