@@ -429,6 +429,7 @@ class _Run:
         self.stop = None
         self._next_h = None
         self._last_L = None          # length of the longest flow so far
+        self._rk = None              # the explicit Runge-Kutta solver of the flows so far (see _restart)
         # Zeno bookkeeping
         self._flows = []             # lengths of the current non-increasing run of flows
         self._run_start = None       # start time of that run
@@ -776,28 +777,36 @@ class _Run:
         check_c = self.c_const is None
         stop = self.stop
         hc, hd = self.hc, self.hd
-        kw = dict(rtol=self.rtol, atol=self.atol, max_step=self.max_step, **self.solver_options)
         first = self.first_step
         if first is None and self._next_h is not None:
             first = self._next_h
             if self._last_L is not None:
                 first = min(first, _CARRY * self._last_L)
+        h0 = None                 # the first step, where it is ours (else scipy's estimate or option)
         if first is not None and first > 0 and "first_step" not in self.solver_options:
             room = self.tf - t0
             if room > 0:
-                kw["first_step"] = min(first, room, self.max_step)
+                h0 = min(first, room, self.max_step)
+        solver = self._rk
         try:
-            solver = self.method_cls(fun, t0, x0, self.tf, **kw)
+            if solver is not None and h0 is not None:
+                _restart(solver, fun, t0, x0, h0)
+            else:
+                kw = dict(rtol=self.rtol, atol=self.atol, max_step=self.max_step, **self.solver_options)
+                if h0 is not None:
+                    kw["first_step"] = h0
+                solver = self.method_cls(fun, t0, x0, self.tf, **kw)
         except _NonFinite as e:
             return self._end("nonfinite", t0, x0, x0, j, e.what)
         # scipy's explicit Runge-Kutta solvers evaluate only self.fun after __init__, which counts
         # nfev and passes fun's float array through np.asarray (the identity here; a vectorized
         # solver reshapes y too, so it keeps its wrapper): let them call fun directly (it counts its
         # calls). Their last stage evaluates fun at the step's end state, so fun has checked
-        # solver.y already.
+        # solver.y already. The next flows restart this solver (_restart) instead of building one.
         direct = type(solver) in _EXPLICIT_RK and not solver.vectorized
         if direct:
             solver.fun = fun
+            self._rk = solver
         d_outside = d_outside_start if self.d_const is None else True
         scan = self.scan
         graze = self.graze and check_d
@@ -999,6 +1008,25 @@ class _Run:
         else:
             xe = seg_x[-1]
         return outcome, te, xe, None
+
+
+def _restart(solver, fun, t0, x0, h_abs):
+    """Set a scipy explicit Runge-Kutta ``solver`` (RK23, RK45, DOP853; not vectorized) of this run
+    to start a new flow at ``(t0, x0)`` with first step ``h_abs``, as a new one built with the run's
+    options and ``first_step=h_abs`` would (``h_abs`` valid: positive, at most ``t_end - t0``).
+
+    Building one costs ~35 us of argument checks per flow (many flows between jumps are one or two
+    steps long); the options, ``t_end``, the direction and the stage arrays stay the run's. A step
+    of these solvers reads ``status, t, y, f, h_abs`` and sets ``t_old, y_old, h_previous`` (None
+    until then, as in a new solver); tests/hybrid/test_solver.py checks that a restarted solver
+    steps bit for bit as a new one.
+    """
+    solver.fun = fun
+    solver.t, solver.y = t0, x0
+    solver.t_old = solver.y_old = solver.h_previous = None
+    solver.status = "running"
+    solver.f = fun(t0, x0)
+    solver.h_abs = h_abs
 
 
 def _finite(v):

@@ -5,7 +5,9 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import DOP853, RK23, RK45
 
+import hybrid.solver
 from hybrid import HybridSystem, TerminationCause, solve
 from hybrid.sets import Sublevel, Superlevel, everywhere, nowhere
 from hybrid.testing import check_solution
@@ -68,6 +70,44 @@ class TestJumpBookkeeping:
         assert sol.jump_count == 6 and sol.termination is TerminationCause.T_END
         assert [seen[x.tobytes()] for x in sol.pre_jump_states] == [2] * 6
         assert [seen[x.tobytes()] for x in sol.post_jump_states] == [1] * 6
+
+    @pytest.mark.parametrize("cls", [RK23, RK45, DOP853])
+    def test_a_restarted_solver_steps_as_a_new_one(self, cls):
+        # hybrid.solver._restart assumes what a step of scipy's explicit RK solvers reads: a new
+        # scipy release that keeps more state would fail here
+        def vdp(t, y):
+            return np.array([y[1], 5.0 * (1.0 - y[0] ** 2) * y[1] - y[0]])
+
+        opts = dict(rtol=1e-6, atol=1e-9, max_step=0.5)
+        used = cls(vdp, 0.0, np.array([2.0, 0.0]), 20.0, **opts)
+        for _ in range(7):
+            used.step()
+        t0, y0, h = 3.0, np.array([-1.0, 0.5]), 0.05
+        new = cls(vdp, t0, y0, 20.0, first_step=h, **opts)
+        hybrid.solver._restart(used, vdp, t0, y0, h)
+        for _ in range(12):
+            new.step()
+            used.step()
+            assert (new.t, new.t_old, new.h_abs, new.status) == (used.t, used.t_old, used.h_abs, used.status)
+            assert new.y.tobytes() == used.y.tobytes()
+            s = np.linspace(new.t_old, new.t, 5)
+            assert new.dense_output()(s).tobytes() == used.dense_output()(s).tobytes()
+
+    def test_flows_after_jumps_restart_the_solver_bit_for_bit(self, monkeypatch):
+        # only scipy's own explicit RK classes are restarted: a subclass is built anew for every flow
+        class Fresh(RK45):
+            pass
+
+        restarts = []
+        restart = hybrid.solver._restart
+        monkeypatch.setattr(hybrid.solver, "_restart", lambda *a: restarts.append(a[2]) or restart(*a))
+        H = ball(Sublevel(lambda x: x[0]) & Sublevel(lambda x: x[1]))
+        a = solve(H, [1.0, 0.0], (0.0, 3.0))
+        assert len(restarts) == a.jump_count == 6
+        b = solve(H, [1.0, 0.0], (0.0, 3.0), method=Fresh)
+        assert len(restarts) == 6
+        assert a.t.tobytes() == b.t.tobytes() and a.x.tobytes() == b.x.tobytes()
+        assert (a.nfev, a.nsteps) == (b.nfev, b.nsteps)
 
 
 class TestEvents:
