@@ -977,7 +977,8 @@ class _CompositeSet(Set):
 
     ``guard()`` is the generated flat guard. ``atoms()`` are the subsystems'
     atoms lifted to the composite state (each evaluates its subsystem's input
-    itself; the solver uses them only around jumps, for half-open triggering),
+    itself, unless its function takes only ``x``; the solver uses them only around
+    jumps, for half-open triggering),
     and ``combine`` recombines atom values with each subsystem's own structure.
     """
 
@@ -1013,10 +1014,15 @@ class _CompositeSet(Set):
 def _lift_atom(atom, composite, k):
     g = atom.guard()
     sl = composite._slices[k]
-    all_inputs = composite._all_inputs_fn
+    if _arity(atom.h, "guard", (1, 2, 3)) == 1:
+        # a function of x alone (as the generated guards recognise it): no inputs to compute
+        def lifted(x, t, j):
+            return g(x[sl], None, t)
+    else:
+        all_inputs = composite._all_inputs_fn
 
-    def lifted(x, t, j):
-        return g(x[sl], all_inputs(x, t, j)[k], t)
+        def lifted(x, t, j):
+            return g(x[sl], all_inputs(x, t, j)[k], t)
 
     lifted.__name__ = f"{composite.subsystems[k].name}.{atom.name}"
     return Sublevel(lifted, name=lifted.__name__)

@@ -389,6 +389,24 @@ class TestInputDependentSets:
         assert loop.jump_counts(sol.x_final)["heater"] == sol.jump_count
         assert loop.jump_counts(sol.x_final)["room"] == 0
 
+    def test_lifted_atoms_compute_the_inputs_only_for_functions_of_u(self):
+        # the atoms of the composite D (the solver's half-open rule evaluates them after a jump)
+        calls = []
+
+        def out(x):
+            calls.append(1)
+            return x
+
+        c = HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, out, state_dim=1,
+                            output_dim=1, name="clock")
+        D = Sublevel(lambda x: x[0] - 1.0) & Sublevel(lambda x, u: u[0] - 2.0)
+        b = HybridSubsystem(None, lambda x, u: x, everywhere, D, None, state_dim=1, input_dim=1, name="b")
+        loop = connect([c, b], {"b.u": "clock.y"})
+        of_x, of_u = loop.jump_set.atoms()
+        x = loop.initial_state(clock=[3.0], b=[0.5])
+        assert of_x.guard()(x, 0.0, 0) == -0.5 and calls == []
+        assert of_u.guard()(x, 0.0, 0) == 1.0 and calls == [1]
+
     def test_leaving_the_intersection_of_flow_sets(self):
         """C is the intersection: one subsystem that cannot flow stops the whole."""
         stopper = HybridSubsystem(lambda x, u: np.ones(1), None, Sublevel(lambda x: x[0] - 1.0), nowhere,
