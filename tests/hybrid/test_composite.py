@@ -47,6 +47,16 @@ def clock(name="clock"):
     return HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, None, state_dim=1, name=name)
 
 
+def counting_clock(calls):
+    """A clock whose output appends to ``calls`` each time it is evaluated."""
+    def out(x):
+        calls.append(1)
+        return x
+
+    return HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, out, state_dim=1, output_dim=1,
+                           name="clock")
+
+
 # ---------------------------------------------------------------------------------------------
 
 class TestHybridSubsystem:
@@ -343,13 +353,7 @@ class TestIndependentJumps:
     def test_the_label_of_a_jump_reuses_its_inputs_and_guard_values_at_any_tol(self):
         # slow's D guard is 1e-7: outside jump_tol (1e-9), inside a label's tol of 1e-6
         calls = []
-
-        def out(x):
-            calls.append(1)
-            return x
-
-        c = HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, out, state_dim=1,
-                            output_dim=1, name="clock")
+        c = counting_clock(calls)
         loop = connect([c, zero_order_hold(0.2, 1, name="fast"), zero_order_hold(0.3, 1, name="slow")],
                        {"fast.u": "clock.y", "slow.u": "clock.y"})
         x = loop.initial_state(clock=[0.5], fast=[0.0, 0.2], slow=[0.0, 0.3 - 1e-7])
@@ -392,13 +396,7 @@ class TestInputDependentSets:
     def test_lifted_atoms_compute_the_inputs_only_for_functions_of_u(self):
         # the atoms of the composite D (the solver's half-open rule evaluates them after a jump)
         calls = []
-
-        def out(x):
-            calls.append(1)
-            return x
-
-        c = HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, out, state_dim=1,
-                            output_dim=1, name="clock")
+        c = counting_clock(calls)
         D = Sublevel(lambda x: x[0] - 1.0) & Sublevel(lambda x, u: u[0] - 2.0)
         b = HybridSubsystem(None, lambda x, u: x, everywhere, D, None, state_dim=1, input_dim=1, name="b")
         loop = connect([c, b], {"b.u": "clock.y"})
