@@ -47,6 +47,16 @@ def clock(name="clock"):
     return HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, None, state_dim=1, name=name)
 
 
+def counting_clock(calls):
+    """A clock whose output appends to ``calls`` each time it is evaluated."""
+    def out(x):
+        calls.append(1)
+        return x
+
+    return HybridSubsystem(lambda x, u: np.ones(1), None, everywhere, nowhere, out, state_dim=1, output_dim=1,
+                           name="clock")
+
+
 # ---------------------------------------------------------------------------------------------
 
 class TestHybridSubsystem:
@@ -340,6 +350,21 @@ class TestIndependentJumps:
         assert sol.jump_count == counts["fast"] + counts["slow"] - n_common
 
 
+    def test_the_label_of_a_jump_reuses_its_inputs_and_guard_values_at_any_tol(self):
+        # slow's D guard is 1e-7: outside jump_tol (1e-9), inside a label's tol of 1e-6
+        calls = []
+        c = counting_clock(calls)
+        loop = connect([c, zero_order_hold(0.2, 1, name="fast"), zero_order_hold(0.3, 1, name="slow")],
+                       {"fast.u": "clock.y", "slow.u": "clock.y"})
+        x = loop.initial_state(clock=[0.5], fast=[0.0, 0.2], slow=[0.0, 0.3 - 1e-7])
+        xp = loop.jump(x)
+        assert loop.jump_counts(xp) == {"clock": 0, "fast": 1, "slow": 0}
+        n = len(calls)
+        assert loop.jump_label(x, tol=1e-6) == "fast & slow" and len(calls) == n    # the jump's values
+        assert loop.jump_label(x, tol=1e-6) == "fast & slow" and len(calls) > n     # taken once
+        assert loop.jump_label(x) == "fast"
+
+
 class TestInputDependentSets:
     """Thermostat: the heater's C and D depend on its input (the room temperature)."""
 
@@ -367,6 +392,18 @@ class TestInputDependentSets:
         assert sol.termination is TerminationCause.T_END
         assert loop.jump_counts(sol.x_final)["heater"] == sol.jump_count
         assert loop.jump_counts(sol.x_final)["room"] == 0
+
+    def test_lifted_atoms_compute_the_inputs_only_for_functions_of_u(self):
+        # the atoms of the composite D (the solver's half-open rule evaluates them after a jump)
+        calls = []
+        c = counting_clock(calls)
+        D = Sublevel(lambda x: x[0] - 1.0) & Sublevel(lambda x, u: u[0] - 2.0)
+        b = HybridSubsystem(None, lambda x, u: x, everywhere, D, None, state_dim=1, input_dim=1, name="b")
+        loop = connect([c, b], {"b.u": "clock.y"})
+        of_x, of_u = loop.jump_set.atoms()
+        x = loop.initial_state(clock=[3.0], b=[0.5])
+        assert of_x.guard()(x, 0.0, 0) == -0.5 and calls == []
+        assert of_u.guard()(x, 0.0, 0) == 1.0 and calls == [1]
 
     def test_leaving_the_intersection_of_flow_sets(self):
         """C is the intersection: one subsystem that cannot flow stops the whole."""
