@@ -67,7 +67,6 @@ and why.
 from __future__ import annotations
 
 import math
-from bisect import bisect_left
 
 import numpy as np
 
@@ -102,36 +101,6 @@ def _dist_fn(loop):
     return dist
 
 
-def _state_at(seg):
-    """``seg(t)`` of a flow segment for one time ``t`` in its interval: the same floats, fewer calls.
-
-    :meth:`hybrid.solution.FlowSegment.__call__` checks ``t``, clips it to the interval and asks
-    the dense output (a :class:`scipy.integrate.OdeSolution`), which picks the step's interpolant
-    by ``searchsorted(ts, t, side="left")`` and evaluates it at ``t``. For ``t`` inside the
-    interval this picks the same interpolant (``bisect_left`` is ``searchsorted(side="left")``
-    on the same sorted times) and evaluates it at the same ``t``. Anything else (a ``t`` outside,
-    another dense-output type, a descending or ``alt_segment`` solution) goes through ``seg``.
-    """
-    d = seg.dense
-    if d is None or getattr(d, "ascending", None) is not True or getattr(d, "side", None) != "left" \
-            or not hasattr(d, "interpolants") or not hasattr(d, "ts_sorted"):
-        return seg
-    ts = np.asarray(d.ts_sorted, dtype=float).tolist()
-    interps = d.interpolants
-    last = len(interps) - 1
-    if len(ts) != last + 2:
-        return seg
-    lo, hi = float(seg.t[0]), float(seg.t[-1])
-
-    def at(t):
-        t = float(t)
-        if not (lo <= t <= hi):
-            return seg(t)
-        i = bisect_left(ts, t) - 1
-        return interps[0 if i < 0 else (last if i > last else i)](t)
-    return at
-
-
 def _refine_crossing(sol, k, g):
     """Time in (t[k-1], t[k]] where g(x) turns >= 0, from the flow segment's dense output.
 
@@ -143,7 +112,6 @@ def _refine_crossing(sol, k, g):
     seg = sol.segment(int(j[k]))
     if seg.dense is None:
         return float(t[k])
-    seg = _state_at(seg)
     from scipy.optimize import brentq
     a, b = float(t[k - 1]), float(t[k])
     ga, gb = g(seg(a)), g(seg(b))
@@ -162,7 +130,6 @@ def _refine_max(sol, k, f):
         seg = sol.segment(int(j[lo]))
         if seg.dense is None:
             continue
-        seg = _state_at(seg)
         for s in np.linspace(t[lo], t[hi], 17)[1:-1]:
             best = max(best, f(seg(s)))
     return float(best)
@@ -324,18 +291,13 @@ def _max_penetration(loop, sol, S, dist_fn):
     vin = _normal_speeds(loop, X)
     from scipy.optimize import brentq
     ip, iu, iv = loop.index("plant.psi"), loop.index("plant.u_b"), loop.index("plant.v_b")
-    at = {}                                     # j: the flow's state_at (None: no dense output)
     for i, w in enumerate(loop.walls):
         c, s_ = math.cos(w.beta), math.sin(w.beta)
         turn = np.flatnonzero((vin[:-1, i] > 0.0) & (vin[1:, i] <= 0.0) & (j[:-1] == j[1:]) & (t[1:] > t[:-1])
                               & (np.maximum(pen[:-1, i], pen[1:, i]) > -1e-3))
         for k in turn:
-            jk = int(j[k])
-            if jk not in at:               # each segment once (None: no dense output, skipped)
-                seg = sol.segment(jk)
-                at[jk] = _state_at(seg) if seg.dense is not None else None
-            seg = at[jk]
-            if seg is None:
+            seg = sol.segment(int(j[k]))
+            if seg.dense is None:
                 continue
 
             def v_in(tt):

@@ -9,9 +9,12 @@ same ``t`` and ``j`` raised by one. Everything is read-only.
 from __future__ import annotations
 
 import enum
+from bisect import bisect_left
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from scipy.integrate import OdeSolution
 
 __all__ = ["TerminationCause", "FlowSegment", "HybridSolution"]
 
@@ -93,7 +96,27 @@ class FlowSegment:
         return float(self.t[-1] - self.t[0])
 
     def __call__(self, t):
-        """State at time(s) ``t`` in ``[t_start, t_end]``, shape (n,) or (len(t), n)."""
+        """State at time(s) ``t`` in ``[t_start, t_end]``, shape (n,) or (len(t), n).
+
+        One time given as a Python ``float`` or ``int`` (``numpy.float64`` is a float) inside the
+        interval of a segment whose dense output is a :class:`scipy.integrate.OdeSolution` goes
+        straight to the interpolant of its step, found by bisection on the solution's step times
+        (:attr:`_steps`): the interpolant the general path (check, clip, ``dense(t)``) picks,
+        called with the same ``t``, so the same floats at a fraction of the cost, for callers that
+        evaluate one time after another (root finding along a flow, metrics). Everything else
+        takes the general path: arrays (a 0-d one too), a time outside the interval, the time
+        zero, no dense output, or another kind of dense output.
+        """
+        if isinstance(t, (float, int)):
+            steps = self._steps
+            if steps is not None:
+                s = float(t)
+                ts, interps, lo, hi = steps
+                # a zero takes the general path: clipping -0.0 to a bound 0.0 may change its sign
+                if lo <= s <= hi and s != 0.0:
+                    i = bisect_left(ts, s) - 1          # OdeSolution: searchsorted(side="left") - 1
+                    last = len(interps) - 1
+                    return interps[0 if i < 0 else (last if i > last else i)](s)
         t_arr = np.asarray(t, dtype=float)
         lo, hi = self.t[0], self.t[-1]
         span = max(abs(lo), abs(hi), 1.0) * 1e-12
@@ -106,6 +129,27 @@ class FlowSegment:
             return out
         out = self.dense(np.clip(t_arr, lo, hi))
         return out.T if t_arr.ndim else out
+
+    def __getstate__(self):
+        # pickles and copies leave out the one-time path's table (rebuilt on the first call)
+        state = dict(self.__dict__)
+        state.pop("_steps", None)
+        return state
+
+    @cached_property
+    def _steps(self):
+        """``(step times, interpolants, t_start, t_end)`` of the dense output for the one-time
+        path of :meth:`__call__` (step times as a list of floats, for :func:`bisect.bisect_left`),
+        or None: no dense output, or not an ascending :class:`scipy.integrate.OdeSolution` that
+        picks the lower step at a step time (``alt_segment=False``). Built on the first call."""
+        d = self.dense
+        if type(d) is not OdeSolution or d.ascending is not True or d.side != "left":
+            return None
+        ts = np.asarray(d.ts_sorted, dtype=float).tolist()
+        interps = d.interpolants
+        if not interps or len(ts) != len(interps) + 1:
+            return None
+        return ts, interps, float(self.t[0]), float(self.t[-1])
 
 
 class HybridSolution:

@@ -1,5 +1,6 @@
 """The envelope fast path's caches give exactly what they replace (docking/envelope/fast.py,
-docking/closed_loop.py ``signals``, docking/metrics.py ``_state_at``, docking/settle.py state).
+docking/closed_loop.py ``signals``, the one-time path of hybrid.solution.FlowSegment that
+docking/metrics.py evaluates the flows by, docking/settle.py state).
 
 Each cache is checked bit for bit against the uncached computation, and each has a case where
 it must not be used.
@@ -199,31 +200,25 @@ def test_settle_rule_not_copied_where_the_prefix_differs(branched):
     assert None in fresh.rules and rule2.get_state() == ref.get_state()
 
 
-def test_state_at_is_the_segment(branched):
+def test_segment_one_time_path_on_docking_flows(branched):
+    """metrics evaluates the flows one time at a time (brentq, samples): FlowSegment's one-time
+    path gives the general path's floats on the docking composite's segments."""
     r1, _, _ = branched
     sol = r1.solution
     n = 0
     for seg in sol.segments:
         if seg.dense is None or seg.t.size < 3:
             continue
-        at = metrics._state_at(seg)
-        assert at is not seg
+        assert seg._steps is not None
         ts = np.asarray(seg.t)
         mids = 0.5 * (ts[:-1] + ts[1:])
         for tt in np.concatenate([ts, mids, np.nextafter(ts, np.inf)[:-1], np.nextafter(ts, -np.inf)[1:]]):
-            assert np.array_equal(at(tt), seg(tt))
+            a, b = seg(float(tt)), seg(np.asarray(tt))        # one time; a 0-d array takes the general path
+            assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
             n += 1
         with pytest.raises(ValueError, match="outside"):
-            at(float(ts[-1]) + 1.0)
+            seg(float(ts[-1]) + 1.0)
     assert n > 100
-    # no dense output, or one that is not an ascending OdeSolution: the segment itself
-    from hybrid.solution import FlowSegment
-    seg = sol.segments[0]
-    assert metrics._state_at(FlowSegment(seg.j, seg.t, seg.x, None)) is not None
-    bare = FlowSegment(seg.j, seg.t, seg.x, None)
-    assert metrics._state_at(bare) is bare
-    odd = FlowSegment(seg.j, seg.t, seg.x, lambda t: seg(t))
-    assert metrics._state_at(odd) is odd
 
 
 def test_signals_reuse_the_rules_contacts(branched):
