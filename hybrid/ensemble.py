@@ -380,8 +380,7 @@ class _Ensemble:
 
     def _hd(self, X, t, j, rows):
         """D's guard: the jump guard, or the smallest of its parts (D is their union)."""
-        g = self._hd_parts(X, t, j, rows)
-        return g[:, 0] if g.shape[1] == 1 else np.min(g, axis=1)
+        return _union(self._hd_parts(X, t, j, rows))
 
     def _hd_parts(self, X, t, j, rows):
         g = _call_guard(self.sys.jump_guard, "jump_guard", X, t, j, self._p(rows), rows, atoms=True)
@@ -425,12 +424,13 @@ class _Ensemble:
         rows = np.arange(N)
         self._record(rows, self.t, self.j, self.X)
         gc = self._hc(self.X, self.t, self.j, rows)
-        gd = self._hd(self.X, self.t, self.j, rows)
+        parts = self._hd_parts(self.X, self.t, self.j, rows)
+        gd = _union(parts)
         bad = np.isnan(gc) | np.isnan(gd)
         if bad.any():
             raise ValueError(f"a guard returned NaN at x0 (member {int(np.nonzero(bad)[0][0])}); guards must be "
                              "real numbers")
-        self._decide(rows, gc, gd, gd <= self.tol)
+        self._decide(rows, gc, gd, gd <= self.tol, parts)
         while True:
             act = np.nonzero(~self.done)[0]
             if act.size == 0:
@@ -438,8 +438,12 @@ class _Ensemble:
             self._step(act)
         return self._solutions()
 
-    def _decide(self, rows, gc, gd, in_d):
-        """At a decision point (start, or after a jump): jump, start a flow, or end."""
+    def _decide(self, rows, gc, gd, in_d, parts):
+        """At a decision point (start, or after a jump): jump, start a flow, or end.
+
+        ``gc``, ``gd``: the guards at the rows' states; ``parts``: the jump guard's parts there
+        (what :meth:`_jump` compares the parts after a jump with).
+        """
         tol = self.tol
         while rows.size:
             in_c = gc <= tol
@@ -455,7 +459,7 @@ class _Ensemble:
             rows = rows[jump]
             if not rows.size:
                 return
-            rows, gc, gd, in_d = self._jump(rows)
+            rows, gc, gd, in_d, parts = self._jump(rows, parts[jump])
 
     def _start_flows(self, rows):
         if not rows.size:
@@ -676,20 +680,34 @@ class _Ensemble:
         jh, rh = j[hi], rows[hi]
         te = tb.copy()
         leave = np.zeros(hi.size, dtype=bool)
+        # the guards the scan holds at the bracket's ends (NaN: not held): at its interior points,
+        # where it evaluated them at the very states the interpolant gives there, not at the step's
+        # start and end (X and Y_new, which the interpolant reproduces only to rounding)
+        def held(v, q):
+            kq, cq = k[q], hi[q]
+            return np.where(kq > 0, v[kq - 1, cq], np.nan), np.where(kq < S, v[kq, cq], np.nan)
+
         if dcr.any():
             q = np.nonzero(dcr)[0]
-            te[q] = self._locate(self._hd, sub.take(q), rh[q], jh[q], ta[q], tb[q], rising=False)
+            ga_d, gb_d = held(vd, q)
+            te[q] = self._locate(self._hd, sub.take(q), rh[q], jh[q], ta[q], tb[q], rising=False, ga=ga_d,
+                                 gb=gb_d)
         if ccr.any():
             q = np.nonzero(ccr)[0]
             need = np.ones(q.size, dtype=bool)
             both = dcr[q]
+            vce = None
             if both.any():
                 qb = q[both]
                 vce = self._hc(sub.take(qb).at_t(te[qb]), te[qb], jh[qb], rh[qb])
                 need[both] = vce > tol
-            q = q[need]
-            if q.size:
-                tc = self._locate(self._hc, sub.take(q), rh[q], jh[q], ta[q], te[q], rising=True)
+            if need.any():
+                ga_c, gb_c = held(vc, q)
+                if vce is not None:
+                    gb_c[both] = vce             # the C guard at the end of its bracket, te
+                q = q[need]
+                tc = self._locate(self._hc, sub.take(q), rh[q], jh[q], ta[q], te[q], rising=True, ga=ga_c[need],
+                                  gb=gb_c[need])
                 first = (tc < te[q]) | ~dcr[q]
                 te[q[first]] = tc[first]
                 leave[q[first]] = True
@@ -700,7 +718,8 @@ class _Ensemble:
         self.t[rh], self.X[rh] = te, xe
         L = te - self.flow_start[rh]
         self.last_L[rh] = np.maximum(self.last_L[rh], L)
-        gd = self._hd(xe, te, jh, rh)
+        parts = self._hd_parts(xe, te, jh, rh)
+        gd = _union(parts)
         in_d = ~leave | (gd <= tol)
         out = leave & ~in_d
         if out.any():
@@ -710,27 +729,37 @@ class _Ensemble:
                        f"t={self.t[q]:.17g}, j={self.j[q]}, outside D: x={self.X[q].tolist()}" for q in ro.tolist()])
         rj = rh[in_d]
         if rj.size:
-            self._decide(rj, np.zeros(rj.size), np.full(rj.size, -np.inf), np.ones(rj.size, dtype=bool))
+            self._decide(rj, np.zeros(rj.size), np.full(rj.size, -np.inf), np.ones(rj.size, dtype=bool),
+                         parts[in_d])
 
-    def _locate(self, guard, dense, rows, j, ta, tb, rising):
+    def _locate(self, guard, dense, rows, j, ta, tb, rising, ga, gb):
         """Times in (ta, tb] where ``guard`` along each row's dense output crosses 0 (regula falsi, vectorised).
 
         ``rising``: from <= 0 to > 0 (leaving C; the point returned has crossed), otherwise from
-        > 0 to <= 0 (entering D; the point nearest the root). As ``hybrid.solver._Run._locate``.
+        > 0 to <= 0 (entering D; the point nearest the root). As ``hybrid.solver._Run._locate``,
+        ``ga`` and ``gb`` are the guard at ``ta`` and ``tb`` where the caller holds it (NaN where
+        not): held at the states this dense output gives there, so the rows that have them are not
+        evaluated again.
         """
         def g(idx, s):
             return guard(dense.take(idx).at_t(s), s, j[idx], rows[idx])
 
+        def fill(v, idx, s):
+            """Evaluate the guard into ``v`` where it is NaN (``v``: rows ``idx`` at times ``s``)."""
+            miss = np.isnan(v)
+            if miss.any():
+                v[miss] = g(idx[miss], s[miss])
+
         m = rows.size
         all_idx = np.arange(m)
-        ta, tb = ta.copy(), tb.copy()
-        ga = g(all_idx, ta)
+        ta, tb, ga, gb = ta.copy(), tb.copy(), ga.copy(), gb.copy()
+        fill(ga, all_idx, ta)
         out = np.full(m, np.nan)
         wrong = (ga >= 0.0) if rising else (ga <= 0.0)
         if wrong.any():
             # only at a flow's start on the boundary: does it cross at once, or move inside first?
             w = np.nonzero(wrong)[0]
-            hi = tb[w].copy()
+            hi, g_hi = tb[w].copy(), gb[w].copy()          # the probe's upper end and the guard there
             found = np.zeros(w.size, dtype=bool)
             for _ in range(64):
                 open_ = ~found
@@ -744,10 +773,12 @@ class _Ensemble:
                 oi = np.nonzero(open_)[0]
                 fi = oi[inside]
                 tb[w[fi]] = hi[fi]
+                gb[w[fi]] = g_hi[fi]
                 ta[w[fi]] = tn[inside]
                 ga[w[fi]] = gn[inside]
                 found[fi] = True
                 hi[oi[~inside]] = tn[~inside]
+                g_hi[oi[~inside]] = gn[~inside]
                 stuck = oi[~moved]
                 if stuck.size:
                     found[stuck] = True          # no room left: it crosses at once
@@ -758,7 +789,8 @@ class _Ensemble:
         todo = np.isnan(out)
         if todo.any():
             q = np.nonzero(todo)[0]
-            gb = g(q, tb[q])
+            gb = gb[q]
+            fill(gb, q, tb[q])
             exact = gb == 0.0
             out[q[exact]] = tb[q[exact]]
             q, gb = q[~exact], gb[~exact]
@@ -769,18 +801,18 @@ class _Ensemble:
         return out
 
     # -- jumps ----------------------------------------------------------------------------
-    def _jump(self, rows):
-        """Jump the given members; return the rows that go on to a decision, with their guards."""
+    def _jump(self, rows, gd_before):
+        """Jump the given members (``gd_before``: the jump guard's parts at their states); return
+        the rows that go on to a decision, with their guards and parts after the jump."""
         tol = self.tol
         jmax = (self.j[rows] - self.j0) >= self.j_max
         if jmax.any():
             r = rows[jmax]
             self._end(r, TerminationCause.J_END, [f"reached j_max={self.j_max} (j={self.j[q]})" for q in r.tolist()])
-            rows = rows[~jmax]
+            rows, gd_before = rows[~jmax], gd_before[~jmax]
         if not rows.size:
-            return rows, None, None, None
+            return rows, None, None, None, None
         X, t, j = self.X[rows], self.t[rows], self.j[rows]
-        gd_before = self._hd_parts(X, t, j, rows)
         Xp = _call_map(self.sys.jump_map, "jump_map", X, t, j, self._p(rows), rows)
         L = t - self.flow_start[rows]
         jn = j + 1
@@ -805,15 +837,14 @@ class _Ensemble:
         go &= ~zeno
         rows, Xp, t, jn, gd_before = rows[go], Xp[go], t[go], jn[go], gd_before[go]
         if not rows.size:
-            return rows, None, None, None
+            return rows, None, None, None, None
         gc = self._hc(Xp, t, jn, rows)
         parts = self._hd_parts(Xp, t, jn, rows)
         # half-open, part by part: a part satisfied by more than set_tol, or moved onto its
         # boundary by the jump; one that sat on its boundary before and after does not count
         sat = (parts < -tol) | ((parts <= tol) & (np.abs(parts - gd_before) > tol))
         in_d = np.any(sat, axis=1)
-        gd = np.min(parts, axis=1)
-        return rows, gc, gd, in_d
+        return rows, gc, _union(parts), in_d, parts
 
     def _zeno(self, rows, L, t, X):
         """hybrid.solver._Run._zeno for many members: returns the mask of those that end ZENO."""
@@ -929,6 +960,11 @@ class _SegmentDense:
         c, n = self.c[k], self.n
         y = _Dense(c[:, 0], c[:, 1], *(c[:, 2 + i * n:2 + (i + 1) * n] for i in range(5))).at_t(tt)
         return y[0] if t.ndim == 0 else y.T
+
+
+def _union(parts):
+    """D's guard from the jump guard's parts (columns): the smallest, D being their union."""
+    return parts[:, 0] if parts.shape[1] == 1 else np.min(parts, axis=1)
 
 
 def _combine(w, K):

@@ -1,5 +1,6 @@
 """hybrid.solve_ensemble: members in lockstep against closed forms and against hybrid.solve one by one."""
 
+import collections
 import math
 import sys
 
@@ -395,3 +396,86 @@ def test_dense_output_on_request():
     assert hybrid.solve_ensemble(balls(), [[1.0, 0.0]], (0.0, 2.0), p=[[0.8]])[0].segments[1].dense is None
     with pytest.raises(TypeError, match="dense_output"):
         hybrid.solve_ensemble(balls(), [[1.0, 0.0]], (0.0, 2.0), p=[[0.8]], dense_output="yes")
+
+
+def _recording(system):
+    """``system`` with a jump guard that counts the (t, state) pairs it is evaluated at."""
+    seen = collections.Counter()
+
+    def guard(X, t, j, p):
+        seen.update((float(tt), x.tobytes()) for x, tt in zip(X, t))
+        return system.jump_guard(X, t, j, p)
+    return hybrid.VectorizedSystem(system.flow_map, system.jump_map, guard, system.flow_guard), seen
+
+
+def test_a_jump_does_not_evaluate_the_jump_guard_again():
+    """The half-open rule compares the jump guard's parts after a jump with those before it: the
+    ones its caller evaluated at that state (the event, x0, or the jump before), not new calls."""
+    # the ball: each pre-jump state is evaluated twice, where the crossing is located and for the
+    # parts at the event
+    vs, seen = _recording(balls())
+    sol = hybrid.solve_ensemble(vs, [[1.0, 0.0]], (0.0, 2.5), p=[[0.8]])[0]
+    ks = sol.jump_indices
+    assert sol.jump_count >= 3
+    assert [seen[(float(sol.t[k]), sol.x[k - 1].tobytes())] for k in ks] == [2] * ks.size
+    # a counter that starts in D and jumps on at once: each pre-jump state once (x0, then the
+    # parts after each jump)
+    counter = hybrid.VectorizedSystem(lambda X, t, j, p: np.zeros_like(X), lambda X, t, j, p: X - 1.0,
+                                      jump_guard=lambda X, t, j, p: 0.5 - X[:, 0])
+    vs, seen = _recording(counter)
+    sol = hybrid.solve_ensemble(vs, [[3.2], [1.7]], (0.0, 1.0))
+    assert [s.jump_count for s in sol] == [3, 2]
+    for s in sol:
+        assert [seen[(0.0, s.x[k - 1].tobytes())] for k in s.jump_indices] == [1] * s.jump_count
+        np.testing.assert_array_equal(s.x[s.jump_indices], s.x[s.jump_indices - 1] - 1.0)
+
+
+def _locate_fixture(guard_of_t=None):
+    """An _Ensemble for three members, a linear interpolant x(t) = 1 - t on [0, 1] for each, and a
+    guard that records (row, t) of every evaluation: x - level[row], or guard_of_t(t)."""
+    from hybrid.ensemble import _Dense, _Ensemble
+    X0 = np.ones((3, 1))
+    ens = _Ensemble(balls(), X0, 0.0, 1.0, 10, 0, None, 1e-6, np.array([1e-9]), np.inf, None, 4, 1e-9, 50,
+                    1e-6, 10, False)
+    z = np.zeros((3, 1))
+    dense = _Dense(np.zeros(3), np.ones(3), X0, -np.ones((3, 1)), z, z, z)
+    level = np.array([0.3, 0.5, 0.7])
+    calls = []
+
+    def guard(X, t, j, rows):
+        calls.extend(zip(rows.tolist(), t.tolist()))
+        return X[:, 0] - level[rows] if guard_of_t is None else guard_of_t(t)
+    return ens, dense, guard, calls
+
+
+def test_locate_takes_the_guard_values_it_is_given():
+    """_locate evaluates the guard at a bracket's end only where the caller does not hold it (NaN);
+    it returns the times of a call that holds nothing, with exactly the held evaluations fewer."""
+    ens, dense, guard, calls = _locate_fixture()
+    rows, j = np.arange(3), np.zeros(3, dtype=np.int64)
+    ta, tb = np.full(3, 0.2), np.full(3, 0.8)
+    nan = np.full(3, np.nan)
+    ref = ens._locate(guard, dense, rows, j, ta, tb, False, nan, nan)
+    np.testing.assert_allclose(ref, [0.7, 0.5, 0.3], rtol=1e-15)
+    ref_calls = collections.Counter(calls)
+    g_a, g_b = guard(dense.at_t(ta), ta, j, rows), guard(dense.at_t(tb), tb, j, rows)      # what it holds
+    for ga, gb, held in (([g_a[0], g_a[1], np.nan], [np.nan, g_b[1], np.nan], [(0, 0.2), (1, 0.2), (1, 0.8)]),
+                         (g_a, g_b, [(r, t) for r in range(3) for t in (0.2, 0.8)])):
+        calls.clear()
+        out = ens._locate(guard, dense, rows, j, ta, tb, False, np.array(ga), np.array(gb))
+        np.testing.assert_array_equal(out, ref)
+        assert ref_calls - collections.Counter(calls) == collections.Counter(held)
+        assert not collections.Counter(calls) - ref_calls
+
+
+def test_locate_keeps_the_probes_value_at_a_flow_start_on_the_boundary():
+    """A flow that starts on D's boundary, leaves it and comes back: the probe toward the start
+    brackets the crossing with its last outside point, whose guard value it has already."""
+    ens, dense, guard, calls = _locate_fixture(lambda t: -(t - 0.2) * (t - 0.6))
+    rows, j = np.arange(1), np.zeros(1, dtype=np.int64)
+    out = ens._locate(guard, dense.take(rows), rows, j, np.array([0.2]), np.array([1.0]), False,
+                      np.full(1, np.nan), np.full(1, np.nan))
+    assert out[0] == pytest.approx(0.6, abs=1e-15)
+    ts = [t for _, t in calls]
+    assert ts[:3] == [0.2, 0.2 + 0.8 * 0.5, 0.2 + (0.2 + 0.8 * 0.5 - 0.2) * 0.5]      # start, the probes
+    assert len(ts) == len(set(ts))                           # no time evaluated twice
