@@ -806,7 +806,8 @@ class _Run:
         direct = type(solver) in _EXPLICIT_RK and not solver.vectorized
         if direct:
             solver.fun = fun
-            self._rk = solver
+            if self._rk is None and _RK_STATE.issuperset(vars(solver)):
+                self._rk = solver
         d_outside = d_outside_start if self.d_const is None else True
         scan = self.scan
         graze = self.graze and check_d
@@ -1008,6 +1009,14 @@ class _Run:
         else:
             xe = seg_x[-1]
         return outcome, te, xe, None
+
+
+#: Every attribute a scipy RK23/RK45/DOP853 instance holds (as of scipy 1.17): :func:`_restart` resets
+#: the ones a step reads and writes. A solver with any other attribute (a scipy release that keeps
+#: more state) is never restarted: the run builds one per flow, as before.
+_RK_STATE = frozenset(("K", "K_extended", "_fun", "atol", "direction", "error_exponent", "f", "fun", "fun_single",
+                       "fun_vectorized", "h_abs", "h_previous", "max_step", "n", "nfev", "njev", "nlu", "rtol",
+                       "status", "t", "t_bound", "t_old", "vectorized", "y", "y_old"))
 
 
 def _restart(solver, fun, t0, x0, h_abs):

@@ -108,6 +108,18 @@ class TestJumpBookkeeping:
         assert len(restarts) == 6
         assert a.t.tobytes() == b.t.tobytes() and a.x.tobytes() == b.x.tobytes()
         assert (a.nfev, a.nsteps) == (b.nfev, b.nsteps)
+        # a solver holding state _restart does not know of (a newer scipy) is not restarted either
+        monkeypatch.setattr(hybrid.solver, "_RK_STATE", hybrid.solver._RK_STATE - {"y_old"})
+        c = solve(H, [1.0, 0.0], (0.0, 3.0))
+        assert len(restarts) == 6
+        assert a.t.tobytes() == c.t.tobytes() and a.x.tobytes() == c.x.tobytes()
+
+    @pytest.mark.parametrize("cls", [RK23, RK45, DOP853])
+    def test_the_known_solver_state_is_scipys(self, cls):
+        # _restart resets a scipy RK solver's state; it must know every attribute scipy keeps
+        s = cls(lambda t, y: -y, 0.0, np.ones(2), 1.0)
+        s.step()
+        assert set(vars(s)) <= hybrid.solver._RK_STATE
 
 
 class TestEvents:
