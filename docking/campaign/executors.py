@@ -120,6 +120,9 @@ def _job_records(fut, job, fatal=()):
         return [_error_record(exc)] * len(job)
 
 
+#: s: how often :func:`_run_local` looks for jobs of a shared pool that its owner cancelled.
+_CANCEL_POLL_S = 1.0
+
 #: Most runs one group of :func:`_run_local` may hold: a bigger group is cut into parts of this size
 #: (so that no worker is left with a long tail while the others idle).
 MAX_GROUP = 16
@@ -186,24 +189,44 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                         ready.appendleft(g)
                         broken = True
                         break
+                    except RuntimeError:
+                        if not shared:
+                            raise
+                        ready.appendleft(g)         # its owner shut the shared pool down: start our own
+                        broken = True
+                        break
                 if broken:
                     break
                 if not inflight:
                     break
-                done, _ = cf.wait(inflight, return_when=cf.FIRST_COMPLETED)
-                for fut in done:
+                # a shared pool's owner may shut it down with cancel_futures: a job cancelled so never
+                # counts as done for cf.wait, so look for cancelled jobs every second
+                done, _ = cf.wait(inflight, timeout=_CANCEL_POLL_S if shared else None,
+                                  return_when=cf.FIRST_COMPLETED)
+                if shared:
+                    done = done | {f for f in inflight if f.cancelled()}
+                back = []                                  # cancelled jobs, in submission order
+                for fut in [f for f in inflight if f in done]:
                     g = inflight[fut]
                     try:
                         recs = _job_records(fut, g, BrokenProcessPool)
                     except BrokenProcessPool:
                         broken = True
                         continue
-                    if recs is None:                       # pragma: no cover (cancelled)
-                        continue
                     del inflight[fut]
+                    if recs is None:
+                        # cancelled: the owner of a shared pool shut it down with cancel_futures;
+                        # not run, no death: run it again on a pool of our own
+                        back.append(g)
+                        broken = True
+                        continue
                     _hand_over(g, recs, handle)
+                ready.extendleft(reversed(back))
             if broken:
                 for fut, g in list(inflight.items()):
+                    if fut.cancelled():
+                        ready.appendleft(g)         # not run (a shared pool shut down): no death
+                        continue
                     try:
                         recs = fut.result(timeout=0) if fut.done() else None
                     except Exception:

@@ -127,3 +127,29 @@ def test_a_group_is_one_dask_job(tmp_path, monkeypatch):
         pids[ov["wind.speed"]].add(pid)
     assert sorted(pids) == [0.0, 1.0, 2.0, 3.0] and all(len(p) == 1 for p in pids.values())
     assert len(load_results(tmp_path / "k.db")) == len(tasks)
+
+
+def test_jobs_cancelled_by_a_shared_pools_owner_run_on_a_pool_of_our_own():
+    # the owner of a shared executor shuts it down with cancel_futures while jobs are queued: each
+    # cancelled job is run again on a pool of _run_local's own, once (before, a cancelled future
+    # stayed in flight and cf.wait returned it forever)
+    import concurrent.futures as cf
+    import threading
+
+    from docking.campaign.executors import _run_local
+    pool = cf.ThreadPoolExecutor(1)
+    pool.submit(int).result()
+    pool._max_workers = 3                    # a window of 6 jobs on one thread: 5 wait in its queue
+    got = []
+
+    def handle(k, t, rec):
+        got.append(k)
+        if len(got) == 1:
+            pool.shutdown(wait=False, cancel_futures=True)
+    todo = [(f"k{i}", {"fake.sleep": 0.2, "i": i}) for i in range(4)]
+    th = threading.Thread(target=_run_local, args=(todo, fake_run, "s2_unb2_sw1", 1, "spawn", handle),
+                          kwargs=dict(executor=pool), daemon=True)
+    th.start()
+    th.join(60.0)
+    assert not th.is_alive()
+    assert sorted(got) == ["k0", "k1", "k2", "k3"]          # each once
