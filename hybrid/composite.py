@@ -820,7 +820,11 @@ class CompositeSystem(HybridSystem):
         return out
 
     def jump_label(self, x, t=0.0, j=0, tol=None):
-        """The names of the subsystems that jump from ``x`` (as :meth:`_jump` chooses them), joined by " & ".
+        """The names of the subsystems in their jump sets at ``x`` to within ``tol``, joined by " & ".
+
+        With the default ``tol`` (:attr:`jump_tol`) these are the subsystems :meth:`_jump` jumps; a
+        larger ``tol`` (the solver passes its ``set_tol``) may name a subsystem that is near its
+        jump set but does not jump.
 
         A subsystem with a ``jump_label`` callable is named ``"name.part"`` for each part it reports.
         """

@@ -739,7 +739,10 @@ class _Ensemble:
         > 0 to <= 0 (entering D; the point nearest the root). As ``hybrid.solver._Run._locate``,
         ``ga`` and ``gb`` are the guard at ``ta`` and ``tb`` where the caller holds it (NaN where
         not): held at the states this dense output gives there, so the rows that have them are not
-        evaluated again.
+        evaluated again. Held values come from the scan's larger batch: a guard whose value for a row
+        depends on the batch it is evaluated in (numpy's vectorised ``exp``/``sin`` may differ in the
+        last bit with the array's alignment on some CPUs, ``docs/hybrid.md``) may then give other
+        last bits than evaluating them here would, not less correct ones.
         """
         def g(idx, s):
             return guard(dense.take(idx).at_t(s), s, j[idx], rows[idx])

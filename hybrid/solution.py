@@ -112,7 +112,8 @@ class FlowSegment:
             if steps is not None:
                 s = float(t)
                 ts, interps, lo, hi = steps
-                # a zero takes the general path: clipping -0.0 to a bound 0.0 may change its sign
+                # a zero takes the general path (a precaution: whether clipping -0.0 to a bound 0.0
+                # keeps its sign is numpy's choice)
                 if lo <= s <= hi and s != 0.0:
                     i = bisect_left(ts, s) - 1          # OdeSolution: searchsorted(side="left") - 1
                     last = len(interps) - 1
@@ -141,9 +142,15 @@ class FlowSegment:
         """``(step times, interpolants, t_start, t_end)`` of the dense output for the one-time
         path of :meth:`__call__` (step times as a list of floats, for :func:`bisect.bisect_left`),
         or None: no dense output, or not an ascending :class:`scipy.integrate.OdeSolution` that
-        picks the lower step at a step time (``alt_segment=False``). Built on the first call."""
+        picks the lower step at a step time (``alt_segment=False``; scipy before 1.12 has no
+        ``side`` and always does). Built on the first call.
+
+        It reads ``OdeSolution``'s attributes ``ts_sorted``, ``interpolants``, ``ascending`` and
+        ``side``, which scipy does not document, and repeats the step choice of its
+        ``_call_single``; tests/hybrid/test_solution.py checks that the one-time path gives the
+        general path's floats, so a scipy that changes either fails there."""
         d = self.dense
-        if type(d) is not OdeSolution or d.ascending is not True or d.side != "left":
+        if type(d) is not OdeSolution or d.ascending is not True or getattr(d, "side", "left") != "left":
             return None
         ts = np.asarray(d.ts_sorted, dtype=float).tolist()
         interps = d.interpolants

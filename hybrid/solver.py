@@ -789,7 +789,7 @@ class _Run:
                 h0 = min(first, room, self.max_step)
         solver = self._rk
         try:
-            if solver is not None and h0 is not None:
+            if solver is not None and h0 is not None and _RK_STATE.issuperset(vars(solver)):
                 _restart(solver, fun, t0, x0, h0)
             else:
                 kw = dict(rtol=self.rtol, atol=self.atol, max_step=self.max_step, **self.solver_options)
@@ -1012,8 +1012,9 @@ class _Run:
 
 
 #: Every attribute a scipy RK23/RK45/DOP853 instance holds (as of scipy 1.17): :func:`_restart` resets
-#: the ones a step reads and writes. A solver with any other attribute (a scipy release that keeps
-#: more state) is never restarted: the run builds one per flow, as before.
+#: the ones a step reads and writes. A solver with any other attribute when a flow starts (a scipy
+#: release that keeps more state, made at construction or by a step) is not restarted: the run
+#: builds one for that flow, as before.
 _RK_STATE = frozenset(("K", "K_extended", "_fun", "atol", "direction", "error_exponent", "f", "fun", "fun_single",
                        "fun_vectorized", "h_abs", "h_previous", "max_step", "n", "nfev", "njev", "nlu", "rtol",
                        "status", "t", "t_bound", "t_old", "vectorized", "y", "y_old"))

@@ -479,3 +479,23 @@ def test_locate_keeps_the_probes_value_at_a_flow_start_on_the_boundary():
     ts = [t for _, t in calls]
     assert ts[:3] == [0.2, 0.2 + 0.8 * 0.5, 0.2 + (0.2 + 0.8 * 0.5 - 0.2) * 0.5]      # start, the probes
     assert len(ts) == len(set(ts))                           # no time evaluated twice
+
+
+@pytest.mark.parametrize("scan", [4, 0])
+def test_held_guard_values_give_the_run_that_evaluates_them_again(monkeypatch, scan):
+    # _events hands _locate the guard values it holds at the bracket's ends; a value from the wrong
+    # sample would move the located times. The same run with every held value dropped (NaN: _locate
+    # evaluates it) must give the same bits.
+    from hybrid.ensemble import _Ensemble
+    x0 = np.column_stack([np.linspace(0.5, 2.0, 20), np.zeros(20)])
+    p = np.linspace(0.5, 0.9, 20)[:, None]
+    a = hybrid.solve_ensemble(balls(), x0, (0.0, 5.0), p=p, event_scan=scan)
+    orig = _Ensemble._locate
+
+    def unheld(self, guard, dense, rows, j, ta, tb, rising, ga, gb):
+        return orig(self, guard, dense, rows, j, ta, tb, rising, np.full_like(ga, np.nan), np.full_like(gb, np.nan))
+    monkeypatch.setattr(_Ensemble, "_locate", unheld)
+    b = hybrid.solve_ensemble(balls(), x0, (0.0, 5.0), p=p, event_scan=scan)
+    assert sum(s.jump_count for s in a) > 100
+    for u, v in zip(a, b):
+        assert u.t.tobytes() == v.t.tobytes() and u.x.tobytes() == v.x.tobytes() and u.j.tobytes() == v.j.tobytes()

@@ -130,10 +130,11 @@ def test_segments_without_the_path_are_unchanged(flows):
     assert _bits(odd(tt)) == _bits(seg(tt) + 1.0)
     # a descending OdeSolution, or one that picks the upper step at a step time (alt_segment)
     d = seg.dense
-    alt = FlowSegment(seg.j, seg.t, seg.x, OdeSolution(d.ts, d.interpolants, alt_segment=True))
-    assert alt._steps is None
-    t1 = float(seg.t[1])                                      # a step time: alt picks the step after it
-    assert _bits(alt(t1)) == _bits(d.interpolants[1](t1)) == _bits(alt(np.asarray(t1)))
+    if hasattr(d, "side"):                                    # scipy >= 1.12 has alt_segment
+        alt = FlowSegment(seg.j, seg.t, seg.x, OdeSolution(d.ts, d.interpolants, alt_segment=True))
+        assert alt._steps is None
+        t1 = float(seg.t[1])                                  # a step time: alt picks the step after it
+        assert _bits(alt(t1)) == _bits(d.interpolants[1](t1)) == _bits(alt(np.asarray(t1)))
     down = OdeSolution(d.ts[::-1], d.interpolants[::-1])
     assert FlowSegment(seg.j, seg.t, seg.x, down)._steps is None
 

@@ -113,6 +113,19 @@ class TestJumpBookkeeping:
         c = solve(H, [1.0, 0.0], (0.0, 3.0))
         assert len(restarts) == 6
         assert a.t.tobytes() == c.t.tobytes() and a.x.tobytes() == c.x.tobytes()
+        monkeypatch.undo()
+        # ... nor one whose steps make state it does not know of
+        monkeypatch.setattr(hybrid.solver, "_restart", lambda *a: restarts.append(a[2]) or restart(*a))
+        step = RK45._step_impl
+
+        def step_keeping_more(self):
+            out = step(self)
+            self.more_state = self.h_abs
+            return out
+        monkeypatch.setattr(RK45, "_step_impl", step_keeping_more)
+        d = solve(H, [1.0, 0.0], (0.0, 3.0))
+        assert len(restarts) == 6 and d.jump_count == 6
+        assert a.t.tobytes() == d.t.tobytes() and a.x.tobytes() == d.x.tobytes()
 
     @pytest.mark.parametrize("cls", [RK23, RK45, DOP853])
     def test_the_known_solver_state_is_scipys(self, cls):
