@@ -252,10 +252,17 @@ class ClosedLoop:
         the same values at them (the caller's to know: :mod:`docking.envelope.fast` shares a
         departure prefix's between runs that differ only in the controller's departure keys):
         its :data:`PLANT_SIGNALS` entries are taken (the same arrays), only the controller's
-        computed.
+        computed (``contacts`` is then not needed). Signals of other samples (another ``t`` or
+        plant state) are refused with a ValueError.
         """
         X = np.asarray(sol.x)
-        plant_part = None if plant_from is None else tuple(plant_from[k] for k in self.PLANT_SIGNALS)
+        plant_part = None
+        if plant_from is not None:
+            if not (np.array_equal(np.asarray(plant_from["t"]), np.asarray(sol.t))
+                    and np.array_equal(np.asarray(plant_from["N"]), X[:, self.plant_slice][:, PLANT_STATE.N])
+                    and np.array_equal(np.asarray(plant_from["E"]), X[:, self.plant_slice][:, PLANT_STATE.E])):
+                raise ValueError("plant_from: signals of other samples than sol's (t, N, E differ)")
+            plant_part = tuple(plant_from[k] for k in self.PLANT_SIGNALS)
         tau_c, tau_dp, wind, contact, pen, in_contact = self._sample_signals(X, contacts, plant_part)
         ps, n = self.plant_slice, X.shape[0]
         P = X[:, ps]

@@ -157,7 +157,7 @@ def _standoff_point(eta, walls, distance):
     """The safe mode's set-point (N, E, psi): :func:`docking.controllers.reset_target` on the walls
     nearer to ``eta`` than ``distance`` (the position nearest to ``eta`` at ``distance`` from each of
     them), at ``eta``'s heading; ``eta`` itself if no wall is that near."""
-    near = tuple(w for w in walls if -((eta[0] - w[0]) * w[2] + (eta[1] - w[1]) * w[3]) < distance)
+    near = tuple(w for w, d in zip(walls, wall_distances(eta, walls)) if d < distance)
     if not near:
         return (float(eta[0]), float(eta[1]), eta[2])
     return reset_target(eta, near, distance)

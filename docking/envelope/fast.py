@@ -260,6 +260,18 @@ def _same_before(loop_p, loop, sol, reference=None):
     return True
 
 
+def _thesis_on_own_plant(loop):
+    """``loop`` is the thesis controller (the registered factory :func:`docking.closed_loop.thesis_controller`,
+    a :class:`docking.supervisor.DockingController`) on docking's own plant (:class:`docking.plant.Plant`,
+    no controller's ``make_plant``): what the provable shortcuts of this module know the workings of."""
+    from ..closed_loop import thesis_controller
+    from ..plant import Plant
+    from ..supervisor import DockingController
+    spec = loop.controller_spec
+    return (spec is not None and spec.factory is thesis_controller and spec.make_plant is None
+            and type(loop.plant) is Plant and isinstance(loop.controller, DockingController))
+
+
 def _wind_free_prefix(loop_p, loop, sol):
     """True when the prefix's per-sample products (signals, the settle rule's state) made with
     ``loop_p`` are those ``loop`` would make: provably, not by sampling.
@@ -275,14 +287,9 @@ def _wind_free_prefix(loop_p, loop, sol):
     compared too). The observer's noise seed is ``wind.seed``, but no signal reads the noise
     (the observer's estimates are states). Any other plant or controller: False (recompute).
     """
-    from ..plant import Plant
-    from ..supervisor import DockingController
     from ..wind import Wind
     for lp in (loop_p, loop):
-        spec = lp.controller_spec
-        if type(lp.plant) is not Plant or type(lp.plant.wind) is not Wind \
-                or not isinstance(lp.controller, DockingController) \
-                or spec is None or spec.make_plant is not None:
+        if not _thesis_on_own_plant(lp) or type(lp.plant.wind) is not Wind:
             return False
     if not _same_but(loop_p.config, loop.config, lambda k: k in WIND_KEYS):
         return False
@@ -388,11 +395,8 @@ def _departure_time(loop, pre):
     """The thesis supervisor's departure time (s) as its state at the end of ``pre`` fixes it: it is
     in the berthed mode there and departs ``quay_time`` after entering it (or at ``departure_time``).
     None for any other controller or mode."""
-    from ..plant import Plant
-    from ..supervisor import DockingController
-    ctrl, spec = loop.controller, loop.controller_spec
-    if not isinstance(ctrl, DockingController) or type(loop.plant) is not Plant or spec is None \
-            or spec.make_plant is not None or "berthed" not in loop.phases:
+    ctrl = loop.controller
+    if not _thesis_on_own_plant(loop) or "berthed" not in loop.phases:
         return None
     x = pre.x_final
     if int(loop.mode_of(x)[0]) != loop.phases["berthed"]:
@@ -438,18 +442,16 @@ def _same_plant(loop_a, loop_b):
     """True when the two closed loops' plants give the same per-sample signals
     (:data:`docking.closed_loop.ClosedLoop.PLANT_SIGNALS`) at every state: provably, not by sampling.
 
-    Both must be docking's own plant (:class:`docking.plant.Plant`, made by
-    :func:`docking.plant.make_plant` from the resolved scenario: no controller's ``make_plant``)
-    and the two resolved scenarios must differ in nothing but :data:`DEPARTURE_KEYS` (checked
-    here; a departure family is such a set), which configure the controller's departure and which
-    ``make_plant`` does not read. The controller's entries (``tau_c``, ``tau_pid``) may differ:
-    the thesis's hold at the quay reads the feed-forward's ``unberthing.*`` settings.
+    Both must be the thesis controller on docking's own plant (:func:`_thesis_on_own_plant`: the
+    plant made by :func:`docking.plant.make_plant` from the resolved scenario, which the thesis
+    factory leaves as it is) and the two resolved scenarios must differ in nothing but
+    :data:`DEPARTURE_KEYS` (checked here; a departure family is such a set), which configure the
+    controller's departure and which ``make_plant`` does not read (a test builds plants that differ
+    in every one of them). The controller's entries (``tau_c``, ``tau_pid``) may differ: the
+    thesis's hold at the quay reads the feed-forward's ``unberthing.*`` settings.
     """
-    from ..plant import Plant
-    for lp in (loop_a, loop_b):
-        spec = lp.controller_spec
-        if type(lp.plant) is not Plant or spec is None or spec.make_plant is not None:
-            return False
+    if not (_thesis_on_own_plant(loop_a) and _thesis_on_own_plant(loop_b)):
+        return False
     return _same_but(loop_a.config, loop_b.config, lambda k: k.startswith(DEPARTURE_KEYS))
 
 

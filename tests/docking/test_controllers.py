@@ -271,18 +271,19 @@ class TestUnberthing:
         w_u = C.wind_load_estimate((0.0, 0.0, 0.0), 2.0, ffp)
         assert C.wind_feedforward_ned(w_u, w_b) == pytest.approx((0.0, 0.0, 0.0))
 
-    def test_wind_load_estimate_is_the_kinematics_rotation(self):
-        """w_hat = accuracy * to_ned(tau_w, psi) + bias, bit for bit (one rotation, docking.kinematics)."""
-        from docking.kinematics import to_ned
+    def test_wind_load_estimate_is_the_rotated_load(self):
+        """w_hat^N = accuracy * R(psi) tau_w + bias: a load ahead on a vessel heading east acts east,
+        one to starboard acts south; the moment is not rotated."""
+        ffp = C.WindFeedforwardParams(accuracy=0.5, bias=(0.1, -0.2, 0.3))
+        east = C.wind_load_estimate((2.0, 0.0, 1.0), math.pi / 2, ffp)
+        assert east == pytest.approx((0.1, -0.2 + 1.0, 0.3 + 0.5), abs=1e-15)
+        south = C.wind_load_estimate((0.0, 2.0, 0.0), math.pi / 2, ffp)
+        assert south == pytest.approx((0.1 - 1.0, -0.2, 0.3), abs=1e-15)
         rng = np.random.default_rng(5)
-        for _ in range(50):
+        for _ in range(50):                  # |R tau| = |tau| in the plane, whatever the heading
             load = tuple(float(v) for v in rng.normal(0.0, 3.0, 3))
-            psi = float(rng.uniform(-7.0, 7.0))
-            ffp = C.WindFeedforwardParams(accuracy=float(rng.uniform(0.0, 2.0)),
-                                          bias=tuple(float(v) for v in rng.normal(0.0, 0.5, 3)))
-            f = to_ned(load, psi)
-            want = tuple(ffp.accuracy * f[k] + ffp.bias[k] for k in range(3))
-            assert C.wind_load_estimate(load, psi, ffp) == want
+            w = C.wind_load_estimate(load, float(rng.uniform(-7.0, 7.0)), C.WindFeedforwardParams())
+            assert math.hypot(w[0], w[1]) == pytest.approx(math.hypot(load[0], load[1]), rel=1e-14)
 
     def test_yaw_override(self):
         assert C.unberthing_force(1.0, self.tau_b(), yaw_moment=0.4)[2] == 0.4

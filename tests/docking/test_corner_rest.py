@@ -1,8 +1,10 @@
 """The step model's corner rule (docking/contact/step.py): a vessel pushed into a corner comes to rest
 on both walls instead of ending ZENO in alternating plastic impacts.
 
-Each test also runs with the rule switched off (``quay.corner_hold = 1``, so no corner qualifies)
-and checks that the ZENO ending then comes back: the tests would fail without the rule. The rigid
+The runs also run with the rule switched off (``quay.corner_hold = 1``, so no corner qualifies)
+and check that the ZENO ending then comes back: they would fail without the rule; the tests of
+``Quay.project_into`` on a hand-made corner state check the hold and each condition that lets a
+wall go, one at a time. The rigid
 model has the same rule (docking/contact/__init__.py ``ImpactContact.rest_in_corner``, which
 ``Quay.project_into`` asks when its plastic projection would release a held wall).
 """

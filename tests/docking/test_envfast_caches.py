@@ -28,6 +28,16 @@ def _ov(speed, direction, **extra):
                                         "sim.t_end": 180.0 + AFTER_ONSET, **extra})
 
 
+@pytest.fixture
+def clean_caches():
+    """The module caches of docking.envelope.fast, empty before the test and after it (a failing one too)."""
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+    yield
+    fast._CACHE.clear()
+    fast._DEP_CACHE.clear()
+
+
 def _same_signals(A, B):
     assert set(A) == set(B)
     for k in A:
@@ -272,7 +282,7 @@ def test_observer_runs_with_another_seed_are_not_branched():
     assert fast._branched(BASE, {**ov, "wind.seed": 1, "wind.speed": 4.0}, None) is not None
 
 
-def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_reference(monkeypatch):
+def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_reference(monkeypatch, clean_caches):
     judged = OPERATIONS["unberthing"].judged
     wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
     runs = [point_overrides(BASE, m, wind) for m in "UNB1:0.5,UNB2:SW1".split(",")]
@@ -280,8 +290,6 @@ def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_refere
     wind_free, values_at = fast._wind_free_prefix, fast._values_at
     monkeypatch.setattr(fast, "_wind_free_prefix", lambda *a: free_calls.append(a) or wind_free(*a))
     monkeypatch.setattr(fast, "_values_at", lambda *a: value_calls.append(a) or values_at(*a))
-    fast._CACHE.clear()
-    fast._DEP_CACHE.clear()
     before = dict(fast.STATS)
     for ov in runs:
         assert fast._branched(BASE, ov, ("settled", tuple(judged))) is not None
@@ -295,8 +303,6 @@ def test_a_branched_run_decides_wind_free_once_and_both_levels_keep_their_refere
     assert all(a[1] is e.sol for a, e in zip(value_calls, (first_a, first_b, dep)))
     assert dep.reference is dep.reference and len(value_calls) == 3
     assert fast._same_before(dep.loop, dep.loop, dep.sol, dep.reference)
-    fast._CACHE.clear()
-    fast._DEP_CACHE.clear()
 
 
 def test_ctrl_input_rows_follow_the_resolved_wiring():
@@ -328,12 +334,10 @@ def test_ctrl_input_rows_follow_the_resolved_wiring():
         loop.system.input_sources("nothing")
 
 
-def test_departure_signals_share_the_plant_entries():
+def test_departure_signals_share_the_plant_entries(clean_caches):
     judged = OPERATIONS["unberthing"].judged
     wind = {"wind.speed": 3.0, "wind.direction_from": 120.0, "sim.t_end": 300.0}
     runs = [point_overrides(BASE, m, wind) for m in "UNB1:0.5,UNB2:SW1:ff".split(",")]
-    fast._CACHE.clear()
-    fast._DEP_CACHE.clear()
     res = [fast._branched(BASE, ov, ("settled", tuple(judged))) for ov in runs]
     (dep,) = fast._DEP_CACHE.values()
     assert dep.signals is not None and dep.loop is res[0].loop
@@ -361,11 +365,11 @@ def test_departure_signals_share_the_plant_entries():
     own = closed_loop.build(scenario.load(BASE, {**runs[1],
                                                  "control.controller": "tests.docking.own_controller:TRANSIT"}))
     assert not fast._same_plant(a, rigid) and not fast._same_plant(a, own)
+    with pytest.raises(ValueError, match="plant_from"):          # signals of other samples: refused
+        b.signals(res[1].solution, plant_from=dep.signals)
     S = fast._departure_signals(dep, rigid)
     assert all(S[k] is not dep.signals[k] for k in closed_loop.ClosedLoop.PLANT_SIGNALS)
     _same_signals(S, rigid.signals(dep.sol))
-    fast._CACHE.clear()
-    fast._DEP_CACHE.clear()
 
 
 def test_same_but():

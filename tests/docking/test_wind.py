@@ -426,6 +426,17 @@ class TestCurrent:
                 ul[CTRL_INPUT.index(k)] = val
             load = current_load(hydro, u, v, r, psi, *plant.current)
             assert est(ul) == load and load != (0.0, 0.0, 0.0)
+            ur, vr = relative_velocity(u, v, psi, *plant.current)
+            h0, h1 = hydro(u, v, r), hydro(ur, vr, r)
+            assert load == pytest.approx([h0[k] - h1[k] for k in range(3)], rel=1e-12, abs=1e-15)
+        # drifting with the current (no velocity through the water): no damping difference left but
+        # the vessel's own, D(nu) nu; at rest over ground the current pushes it along its direction
+        v_cN, v_cE = plant.current
+        psi = 0.7
+        u, v = v_cN * math.cos(psi) + v_cE * math.sin(psi), -v_cN * math.sin(psi) + v_cE * math.cos(psi)
+        assert current_load(hydro, u, v, 0.0, psi, v_cN, v_cE) == pytest.approx(hydro(u, v, 0.0), abs=1e-15)
+        rest = current_load(hydro, 0.0, 0.0, 0.0, 0.0, v_cN, v_cE)           # heading north
+        assert rest[0] > 0.0 and rest[1] > 0.0                                # current to 30 deg: N and E
 
     def test_bad_values(self):
         with pytest.raises(ConfigError, match="current.speed"):
