@@ -103,6 +103,7 @@ from __future__ import annotations
 import bisect
 import dataclasses
 import math
+from itertools import combinations
 from operator import itemgetter
 from typing import Tuple
 
@@ -358,6 +359,9 @@ class Quay:
         self.M_sym = 0.5 * (vessel.M + vessel.M.T)
         Mi = np.linalg.inv(vessel.M)
         self._Mi = tuple(tuple(float(a) for a in row) for row in Mi)
+        # the same matrix as an array, for the impulses and effective masses (read-only: shared)
+        self._Mi_arr = np.array(self._Mi)
+        self._Mi_arr.setflags(write=False)
 
         # model parameters (all stored, unused ones at neutral values); the model sets its own
         self.step_force = 0.0
@@ -619,17 +623,19 @@ class Quay:
     def contact_jump_guard(self, eta, nu, z, tau_ext):
         """:meth:`jump_guard` without its every-wall-free shortcut (the same value in every mode), for
         a caller that has made that test itself (:meth:`docking.plant.Plant.contact_guard`)."""
-        lam = None
+        return max(self._transitions(eta, nu, z, self._guard_multipliers(eta, nu, z, tau_ext)), key=_VALUE)[0]
+
+    def _guard_multipliers(self, eta, nu, z, tau_ext):
+        """The multipliers ``lam`` the transitions read: ``[None] * n_walls`` without a contact
+        evaluation when every wall is in one of the model's ``multiplier_free_modes``."""
         lf = self._multiplier_free_modes
         if lf:
             for k in self._mode_slots:
                 if z[k] not in lf:
                     break
             else:                                 # no transition reads a multiplier: no contact load
-                lam = [None] * self.n_walls
-        if lam is None:
-            lam = self._evaluate(eta, nu, z, tau_ext)[6]
-        return max(self._transitions(eta, nu, z, lam), key=_VALUE)[0]
+                return [None] * self.n_walls
+        return self._evaluate(eta, nu, z, tau_ext)[6]
 
     def free_jump_guard(self, eta, z):
         """:meth:`jump_guard` when every wall is free (mode 0), for a quay with
@@ -649,16 +655,23 @@ class Quay:
 
     def impulse(self, eta, nu, walls, targets):
         """Frictionless impulses along G_k (k in walls) giving normal speeds ``targets``; returns (nu+, Lambda)."""
-        psi = eta[2]
-        Gs = []
-        for i in walls:
-            c, s, g3, p, w = self.geometry(eta[0], eta[1], math.cos(psi), math.sin(psi), nu[0], nu[1], nu[2], i)
-            Gs.append((c, s, g3))
-        Gm = np.array(Gs)
-        Mi = np.array(self._Mi)
+        return self._impulse(self._normals(eta, walls), nu, targets)
+
+    def _normals(self, eta, walls):
+        """The generalised normals ``G_k = (c, s, g3)`` (k in walls) at pose ``eta``: a list of tuples."""
+        cp, sp = math.cos(eta[2]), math.sin(eta[2])
+        return [self.geometry(0.0, 0.0, cp, sp, 0.0, 0.0, 0.0, k)[:3] for k in walls]
+
+    def _impulse(self, rows, nu, targets=None):
+        """:meth:`impulse` along the normals ``rows`` (:meth:`_normals`); ``targets`` None: all 0."""
+        Gm = np.array(rows)
+        Mi = self._Mi_arr
         nu = np.asarray(nu, float)
         A = Gm @ Mi @ Gm.T
-        Lam = np.linalg.solve(A, Gm @ nu - np.asarray(targets, float))
+        rhs = Gm @ nu
+        if targets is not None:             # (subtracting zeros would leave rhs as it is)
+            rhs = rhs - np.asarray(targets, float)
+        Lam = np.linalg.solve(A, rhs)
         return nu - Mi @ Gm.T @ Lam, Lam
 
     def kinetic_energy(self, nu):
@@ -675,28 +688,32 @@ class Quay:
         model's corner rule (:meth:`~docking.contact.ImpactContact.rest_in_corner`), asked here with
         both impulses, holds it: then the joint impulse stands and every held wall stays held.
         """
-        held = [k for k in range(self.n_walls) if k != i and abs(z[4 * k] - self.contact.constrained_mode) < 0.5]
+        cm = self.contact.constrained_mode
+        held = [k for k in range(self.n_walls) if k != i and abs(z[4 * k] - cm) < 0.5]
         ws = [i] + held
-        nu_p, Lam = self.impulse(eta, nu, ws, [0.0] * len(ws))
+        rows = self._normals(eta, ws)
+        nu_p, Lam = self._impulse(rows, nu)
         z2 = list(z)
-        if len(held) and np.any(Lam[1:] < 0):
-            released = [k for k, L in zip(held, Lam[1:]) if L < 0]
-            keep = [i] + [k for k, L in zip(held, Lam[1:]) if L >= 0]
-            nu_plain, _ = self.impulse(eta, nu, keep, [0.0] * len(keep))
-            joint = self.contact.rest_in_corner(self, eta, z, tau_ext, ws, released, nu_p, nu_plain)
-            if joint is not None:
-                z2, lam = joint
-                return nu_p, z2, lam[i]
-            for k in released:
-                z2[4 * k] = 0.0
-            nu_p = nu_plain
+        if held:
+            pushes = Lam.tolist()[1:]
+            released = [k for k, L in zip(held, pushes) if L < 0]
+            if released:
+                # the impulse without them: on wall i and the held walls that push
+                nu_plain, _ = self._impulse([rows[0]] + [g for g, L in zip(rows[1:], pushes) if L >= 0], nu)
+                joint = self.contact.rest_in_corner(self, eta, z, tau_ext, ws, released, nu_p, nu_plain)
+                if joint is not None:
+                    z2, lam = joint
+                    return nu_p, z2, lam[i]
+                for k in released:
+                    z2[4 * k] = 0.0
+                nu_p = nu_plain
         z2[4 * i] = cmode
         lam = self._evaluate(eta, tuple(nu_p.tolist()), z2, tau_ext)[6]
         return nu_p, z2, lam[i]
 
     def _apply(self, kind, i, eta, nu, z, tau_ext):
-        z = list(z)
-        nu = tuple(float(a) for a in nu)
+        """The jump of one transition (the model's ``apply``) on :meth:`jump`'s own ``z`` list."""
+        nu = tuple(map(float, nu))
         c, s, g3, p, w = self.geometry(eta[0], eta[1], math.cos(eta[2]), math.sin(eta[2]), *nu, i)
         return self.contact.apply(self, kind, i, eta, nu, z, tau_ext, p, w)
 
@@ -713,8 +730,6 @@ class Quay:
         """
         tol_push = 1e-9 * self.F_ref
         tol_acc = 1e-9 * GRAVITY
-        from itertools import combinations
-
         cm = self.contact.constrained_mode             # sliding (step) / resting (rigid)
         if cm is None:
             return None
@@ -758,10 +773,10 @@ class Quay:
         nu_plus : tuple (3,)
         z_plus : list (n_z,)
         """
-        nu = tuple(float(a) for a in nu)
+        nu = tuple(map(float, nu))
         z = list(z)
-        lam = self._evaluate(eta, nu, z, tau_ext)[6]
-        trans = sorted(self._transitions(eta, nu, z, lam), key=lambda t: -t[0])
+        trans = sorted(self._transitions(eta, nu, z, self._guard_multipliers(eta, nu, z, tau_ext)),
+                       key=lambda t: -t[0])
         if trans and trans[0][2] == "release":
             # releasing one of several constrained walls changes the others' multipliers (they are
             # coupled through M^-1): choose the whole consistent contact set at once, or the
@@ -799,14 +814,14 @@ class Quay:
         """m_eff = 1 / (G . M^-1 G) [kg] of wall ``wall`` at heading ``psi``."""
         c, s, g3, p, w = self.geometry(0.0, 0.0, math.cos(psi), math.sin(psi), 0.0, 0.0, 0.0, wall)
         G = np.array([c, s, g3])
-        return 1.0 / float(G @ np.array(self._Mi) @ G)
+        return 1.0 / float(G @ self._Mi_arr @ G)
 
     def corner_coupling(self, psi, i, k):
         """kappa = (G_i M^-1 G_k)^2 / ((G_i M^-1 G_i)(G_k M^-1 G_k)) of walls ``i``, ``k`` at heading
         ``psi`` [rad] (dimensionless, in [0, 1]): the factor by which one round of alternating plastic
         impacts on the two walls shrinks the normal speeds (0: the walls' normals are kinetically
         orthogonal, an impact on one leaves the other's normal speed unchanged)."""
-        Mi = np.array(self._Mi)
+        Mi = self._Mi_arr
         cp, sp = math.cos(psi), math.sin(psi)
         G = [np.array(self.geometry(0.0, 0.0, cp, sp, 0.0, 0.0, 0.0, w)[:3]) for w in (i, k)]
         gik = float(G[0] @ Mi @ G[1])
