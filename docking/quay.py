@@ -822,10 +822,10 @@ class Quay:
         impacts on the two walls shrinks the normal speeds (0: the walls' normals are kinetically
         orthogonal, an impact on one leaves the other's normal speed unchanged)."""
         Mi = self._Mi_arr
-        cp, sp = math.cos(psi), math.sin(psi)
-        G = [np.array(self.geometry(0.0, 0.0, cp, sp, 0.0, 0.0, 0.0, w)[:3]) for w in (i, k)]
-        gik = float(G[0] @ Mi @ G[1])
-        return gik * gik / (float(G[0] @ Mi @ G[0]) * float(G[1] @ Mi @ G[1]))
+        Gi, Gk = (np.array(g) for g in self._normals((0.0, 0.0, psi), (i, k)))
+        GiM = Gi @ Mi
+        gik = float(GiM @ Gk)
+        return gik * gik / (float(GiM @ Gi) * float(Gk @ Mi @ Gk))
 
     def step_penetration_bound(self, psi, impact_speed, push=0.0, wall=0):
         """Largest penetration [m] of ``step`` after an impact at ``impact_speed`` [m/s] with a normal push

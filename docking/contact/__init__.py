@@ -30,7 +30,8 @@ the plant then skips the model, and only arrivals can be due). With either, the 
 guard with every wall free needs neither the velocity nor the load
 (:meth:`docking.quay.Quay.free_jump_guard`). Optional: ``multiplier_free_modes``, the mode
 values in which the model's ``transitions`` never read the wall's multiplier ``lam_i`` (step:
-``(0.0, 1.0)``); with every wall in one of them the jump guard skips the contact evaluation. A new contact model is one file with a subclass and
+``(0.0, 1.0)``, rigid and fender: ``(0.0,)``); with every wall in one of them the jump guard and
+the jump map skip the contact evaluation. A new contact model is one file with a subclass and
 one ``CONTACT_MODELS.register`` call.
 """
 

@@ -26,6 +26,8 @@ class FenderContact(ContactModel):
     description = "spring-damper fender: stiffness k, damping c (defaults from a full-scale design point)"
     constrained_mode = None
     rests_when_free = False        # a relaxing face moves (and dissipates) with every wall free
+    #: a free wall's transition (contact) does not read its multiplier
+    multiplier_free_modes = (0.0,)
 
     def configure(self, quay, thrusters, options):
         from ..quay import FENDER_DESIGN

@@ -31,6 +31,8 @@ class RigidContact(ImpactContact):
     keys = ("restitution", "friction", "corner_hold")
     description = "rigid impact: restitution e, Coulomb friction mu in resting contact"
     constrained_mode = 1.0
+    #: a free wall's transition (arrive) does not read its multiplier
+    multiplier_free_modes = (0.0,)
 
     def configure(self, quay, thrusters, options):
         vref = quay.v_ref

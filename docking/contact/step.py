@@ -63,7 +63,8 @@ class StepContact(ImpactContact):
     description = "thesis (2.8)-(2.10): constant force F_q = 10 x max thrust past the wall"
     constrained_mode = 2.0
     #: the modes whose transitions (arrive, exit) do not read the wall's multiplier
-    #: (:meth:`docking.quay.Quay.jump_guard` then skips the contact evaluation)
+    #: (:meth:`docking.quay.Quay.jump_guard` and :meth:`~docking.quay.Quay.jump` then skip the contact
+    #: evaluation)
     multiplier_free_modes = (0.0, 1.0)
 
     def configure(self, quay, thrusters, options):
@@ -110,11 +111,14 @@ class StepContact(ImpactContact):
             z[b + 1] = w
         nu_p, z2, lam_i = quay.project_into(eta, nu, z, tau_ext, i, 2.0)
         if 0.0 <= lam_i <= self.hold_limit(quay):
-            # amplitude of the next bounce: w^2 m_eff / (2 a), a the smaller of the normal decelerations
-            # outside (lam_i / m_eff) and inside ((F_q - lam_i) / m_eff)
-            a_min = min(lam_i, quay.step_force - lam_i)
-            amp = math.inf if a_min <= 0.0 else w * w * quay.effective_mass(eta[2], i) / (2.0 * a_min)
-            if abs(w) <= quay.slide_speed or amp <= quay.slide_length:
+            slide = abs(w) <= quay.slide_speed
+            if not slide:
+                # amplitude of the next bounce: w^2 m_eff / (2 a), a the smaller of the normal decelerations
+                # outside (lam_i / m_eff) and inside ((F_q - lam_i) / m_eff)
+                a_min = min(lam_i, quay.step_force - lam_i)
+                amp = math.inf if a_min <= 0.0 else w * w * quay.effective_mass(eta[2], i) / (2.0 * a_min)
+                slide = amp <= quay.slide_length
+            if slide:
                 z2[b + 2] += quay.kinetic_energy(nu) - quay.kinetic_energy(nu_p)
                 return tuple(nu_p.tolist()), z2
         z[b] = 1.0 if kind == "arrive" else 0.0

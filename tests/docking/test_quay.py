@@ -307,3 +307,76 @@ def test_free_fast_path_of_jump_guard_equals_the_full_evaluation(n, e, psi, mode
     lam = q._evaluate(eta, nu, z, tau)[6]
     full = max(t[0] for t in q._transitions(eta, nu, z, lam))
     assert q.jump_guard(eta, nu, z, tau) == pytest.approx(full, rel=1e-12, abs=1e-15)
+
+
+@pytest.mark.parametrize("model", ["step", "rigid", "fender"])
+def test_transitions_of_multiplier_free_modes_do_not_read_the_multiplier(model):
+    """A model's ``multiplier_free_modes`` are modes whose transitions give the same values whatever the
+    wall's multiplier: what lets the jump guard and the jump map skip the contact evaluation."""
+    q = Q.Quay(Q.thesis_corner(), model, CS3, TH)
+    assert q.contact.multiplier_free_modes
+    z = [0.0, 0.01, 0.0, 0.002] * 2
+    for mode in q.contact.multiplier_free_modes:
+        for p in (-0.01, 0.0, 0.003):
+            outs = []
+            for lam_i in (None, 0.7, -2.0):
+                out = []
+                q.contact.transitions(q, 0, mode, z, p, lam_i, out)
+                outs.append(out)
+            assert outs[0] and outs[0] == outs[1] == outs[2]
+
+
+@pytest.mark.parametrize("model", ["step", "rigid", "fender"])
+def test_jump_guard_and_jump_skip_the_contact_evaluation_in_multiplier_free_modes(model, monkeypatch):
+    """Every wall in a multiplier-free mode: contact_jump_guard and jump evaluate the contact once less
+    (the guard not at all) and give bit for bit what the full evaluation gives."""
+    q = Q.Quay(Q.thesis_corner(), model, CS3, TH)
+    full = Q.Quay(Q.thesis_corner(), model, CS3, TH)
+    full._multiplier_free_modes = ()                   # the shortcut off
+    calls = {}
+
+    def counted(quay):
+        ev = quay._evaluate
+
+        def f(*a):
+            calls[quay] = calls.get(quay, 0) + 1
+            return ev(*a)
+        monkeypatch.setattr(quay, "_evaluate", f)
+    counted(q)
+    counted(full)
+    nu, tau = (0.012, -0.004, 0.002), (0.4, 0.3, 0.05)
+    for mode in q.contact.multiplier_free_modes:
+        for n in (3.0 - 1e-3, 3.0 + 1e-3):
+            eta, z = (n, 4.0, 0.3), [mode, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+            calls.clear()
+            assert q.contact_jump_guard(eta, nu, z, tau) == full.contact_jump_guard(eta, nu, z, tau)
+            assert calls.get(q, 0) == 0 and calls[full] == 1
+            calls.clear()
+            (nu_q, z_q), (nu_f, z_f) = q.jump(eta, nu, z, tau), full.jump(eta, nu, z, tau)
+            assert nu_q == nu_f and z_q == z_f
+            assert calls.get(q, 0) == calls[full] - 1
+
+
+def test_impulse_along_given_normals_equals_the_public_impulse_bit_for_bit():
+    """Quay._impulse (the normals built once, zero targets not subtracted), as project_into uses it, gives
+    what Quay.impulse gives with zero targets."""
+    q = Q.Quay(Q.thesis_corner(), "step", CS3, TH)
+    eta, nu = (2.9, 4.8, 0.7), (0.02, -0.03, 0.004)
+    for walls in ([0], [1], [0, 1], [1, 0]):
+        nu_a, lam_a = q.impulse(eta, nu, walls, [0.0] * len(walls))
+        nu_b, lam_b = q._impulse(q._normals(eta, walls), nu)
+        assert nu_a.tobytes() == nu_b.tobytes() and lam_a.tobytes() == lam_b.tobytes()
+
+
+def test_step_slow_arrival_slides_without_the_effective_mass(monkeypatch):
+    """An arrival slower than slide_speed slides (multiplier in range) without computing the next
+    bounce's amplitude, so without the effective mass; a faster one needs it."""
+    q = Q.Quay(Q.thesis_corner(), "step", CS3, TH)
+    used = []
+    em = q.effective_mass
+    monkeypatch.setattr(q, "effective_mass", lambda *a: used.append(a) or em(*a))
+    eta, tau, z = (3.0, 0.0, 0.0), (1.0, 0.0, 0.0), [0.0] * 8          # pushed north into wall 0
+    nu_p, z_p = q.jump(eta, (0.5 * q.slide_speed, 0.0, 0.0), z, tau)
+    assert z_p[0] == 2.0 and nu_p[0] == 0.0 and not used
+    nu_p, z_p = q.jump(eta, (2.0 * q.slide_speed, 0.0, 0.0), z, tau)
+    assert used
