@@ -683,10 +683,12 @@ class Quay:
         """Plastic impulse making w_i = 0 (keeping other constrained walls at w = 0); returns
         (nu+, z+, lam_i) with wall i in mode ``cmode`` and lam_i its multiplier there.
 
-        For the impact models (:class:`docking.contact.ImpactContact`). A held wall whose impulse
-        would have to pull is released (mode 0) and the impulse re-solved without it, unless the
-        model's corner rule (:meth:`~docking.contact.ImpactContact.rest_in_corner`), asked here with
-        both impulses, holds it: then the joint impulse stands and every held wall stays held.
+        Used by the impact models (:class:`docking.contact.ImpactContact`), open to any model. A
+        held wall whose impulse would have to pull is released (mode 0) and the impulse re-solved
+        without it, unless the model's corner rule (``rest_in_corner``: the impact models'
+        :meth:`~docking.contact.ImpactContact.rest_in_corner`; a plain
+        :class:`~docking.contact.ContactModel` has none), asked here with both impulses, holds
+        it: then the joint impulse stands and every held wall stays held.
         """
         cm = self.contact.constrained_mode
         held = [k for k in range(self.n_walls) if k != i and abs(z[4 * k] - cm) < 0.5]

@@ -19,9 +19,10 @@ impulses, the consistent contact set at a corner, reporting) and asks its model,
     energy held by the contact (J), for reports;
 ``free_guard(quay, eta, z)`` (optional, e.g. ``hull``)
     the jump guard when every wall is free, from the pose and the contact state alone;
-``rest_in_corner(quay, eta, z, tau_ext, walls, released, nu_joint, nu_plain)`` (:class:`ImpactContact`)
-    the corner rule, asked by :meth:`docking.quay.Quay.project_into` (the impact models' plastic
-    projection into a wall) when its impulse would release a held wall: hold it too, or let it go;
+``rest_in_corner(quay, eta, z, tau_ext, walls, released, nu_joint, nu_plain)`` (optional; the
+impact models' :class:`ImpactContact` rule)
+    the corner rule, asked by :meth:`docking.quay.Quay.project_into` (a plastic projection into a
+    wall) when its impulse would release a held wall: hold it too, or let it go (the default, None);
 
 and the attributes ``name``, ``keys`` (the ``[quay]`` scenario keys it reads),
 ``constrained_mode`` (the mode value of a wall held by a constraint, or None) and
@@ -93,6 +94,13 @@ class ContactModel:
     def contact_penetration(self, quay, i, eta, p):
         """Penetration [m] reported for wall ``i`` (default ``p``, the contact point's)."""
         return p
+
+    def rest_in_corner(self, quay, eta, z, tau_ext, walls, released, nu_joint, nu_plain):
+        """The corner rule :meth:`docking.quay.Quay.project_into` asks when its plastic impulse would
+        release held walls (see :meth:`ImpactContact.rest_in_corner`): ``(z+, lam)`` to hold every
+        wall in ``walls``, or None to let ``released`` go. Default: None (no corner rule), so a model
+        that uses ``project_into`` without one gets the plain projection."""
+        return None
 
     def __repr__(self):
         return f"<contact model {self.name}>"

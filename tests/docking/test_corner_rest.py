@@ -87,6 +87,22 @@ def test_project_into_holds_both_walls_by_the_corner_rule(model):
     assert abs(w0) < 1e-15 and -q.contact.tiny(q) < w1 < 0.0
 
 
+def test_project_into_on_a_model_without_a_corner_rule_gives_the_plain_projection():
+    """A contact model that is not an ImpactContact (docking.contact.ContactModel's default
+    rest_in_corner: none) may use Quay.project_into: the wall that would pull is released."""
+    from docking.contact import ContactModel
+    q, eta, nu, z, tau = _arrival_in_turned_corner("step")
+    cm = q.contact.constrained_mode
+
+    class Plain(ContactModel):
+        name = "plain"
+        constrained_mode = cm
+    q.contact = Plain()
+    nu_p, z2, _ = q.project_into(eta, nu, z, tau, 0, cm)
+    assert np.array_equal(nu_p, q.impulse(eta, nu, [0], [0.0])[0])
+    assert z2[0] == cm and z2[4] == 0.0
+
+
 @pytest.mark.parametrize("model, case", [("step", "fast"), ("rigid", "fast"), ("step", "pulled"),
                                          ("rigid", "pulled"), ("step", "gives_way")])
 def test_project_into_releases_where_the_corner_rule_does_not_hold(model, case):
