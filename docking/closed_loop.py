@@ -256,22 +256,22 @@ class ClosedLoop:
         plant state) are refused with a ValueError.
         """
         X = np.asarray(sol.x)
+        ps, n = self.plant_slice, X.shape[0]
+        P = X[:, ps]
+        S = PLANT_STATE
         plant_part = None
         if plant_from is not None:
             if not (np.array_equal(np.asarray(plant_from["t"]), np.asarray(sol.t))
-                    and np.array_equal(np.asarray(plant_from["N"]), X[:, self.plant_slice][:, PLANT_STATE.N])
-                    and np.array_equal(np.asarray(plant_from["E"]), X[:, self.plant_slice][:, PLANT_STATE.E])):
+                    and np.array_equal(np.asarray(plant_from["N"]), P[:, S.N])
+                    and np.array_equal(np.asarray(plant_from["E"]), P[:, S.E])):
                 raise ValueError("plant_from: signals of other samples than sol's (t, N, E differ)")
             plant_part = tuple(plant_from[k] for k in self.PLANT_SIGNALS)
         tau_c, tau_dp, wind, contact, pen, in_contact = self._sample_signals(X, contacts, plant_part)
-        ps, n = self.plant_slice, X.shape[0]
-        P = X[:, ps]
         ref = self.controller_spec.reference if self.controller_spec is not None else None
         if ref:
             R = [X[:, self.index(f"{self.ctrl_name}.{r}")] for r in ref]
         else:
             R = [np.full(n, np.nan)] * 3
-        S = PLANT_STATE
         return {
             "t": np.asarray(sol.t), "j": np.asarray(sol.j),
             "N": P[:, S.N], "E": P[:, S.E], "psi": P[:, S.psi], "u": P[:, S.u_b], "v": P[:, S.v_b],

@@ -814,8 +814,7 @@ class Quay:
 
     def effective_mass(self, psi, wall=0):
         """m_eff = 1 / (G . M^-1 G) [kg] of wall ``wall`` at heading ``psi``."""
-        c, s, g3, p, w = self.geometry(0.0, 0.0, math.cos(psi), math.sin(psi), 0.0, 0.0, 0.0, wall)
-        G = np.array([c, s, g3])
+        G = np.array(self._normals((0.0, 0.0, psi), (wall,))[0])
         return 1.0 / float(G @ self._Mi_arr @ G)
 
     def corner_coupling(self, psi, i, k):

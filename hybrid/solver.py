@@ -806,8 +806,7 @@ class _Run:
         direct = type(solver) in _EXPLICIT_RK and not solver.vectorized
         if direct:
             solver.fun = fun
-            if self._rk is None and _RK_STATE.issuperset(vars(solver)):
-                self._rk = solver
+            self._rk = solver          # restarted by the next flow if it holds only _RK_STATE then
         d_outside = d_outside_start if self.d_const is None else True
         scan = self.scan
         graze = self.graze and check_d
