@@ -309,7 +309,7 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
                 s = state[p]
                 if s.get("status") == "bracketed" and p in active:
                     left += _rounds(s["hi"] - s["lo"], tol)
-                if s.get("status") != "below_range":
+                if s.get("status") != "below_range" and p not in checked:
                     left += check_below
             bar.set_total(bar.n + left * per_point)
         for p in pairs:
@@ -328,17 +328,50 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
             else:
                 s.update(status="bracketed", info=fhi, frac_ok=flo[0])
                 active.append(p)
+        # the monotonicity checks below a pair's result (check_below): the result of a pair is final
+        # once its bracket closes, and its checks do not feed the bisection, so they go with the
+        # next round's midpoints (the same wind as another pair's midpoint is then one departure
+        # prefix, docking.envelope.fast) instead of a round of their own at the end
+        viol = {p: [] for p in pairs}
+        checked = set()
+
+        def checks_of(done):
+            out = []
+            for p in done:
+                checked.add(p)
+                top = state[p]["speed"]
+                if check_below and top:
+                    for k in range(1, check_below + 1):
+                        v = _speed(lo + (top - lo) * k / (check_below + 1))
+                        if v > lo:
+                            out.append((*p, v))
+            return out
+
+        def record_checks(checks, res):
+            for c in checks:
+                r = res[c]
+                state[c[:2]]["runs"] += r[3]
+                if not ok(r[0]):
+                    viol[c[:2]].append((c[2], r[0], r[1]))
+
+        pending = checks_of([p for p in pairs if state[p]["status"] != "bracketed"])
         refine()
         while active:
-            active = [p for p in active if state[p]["hi"] - state[p]["lo"] > tol * (1 + 1e-9)]
-            if not active:
-                break
-            mids = {p: _speed(0.5 * (state[p]["lo"] + state[p]["hi"])) for p in active}
+            still = [p for p in active if state[p]["hi"] - state[p]["lo"] > tol * (1 + 1e-9)]
+            mids = {p: _speed(0.5 * (state[p]["lo"] + state[p]["hi"])) for p in still}
             # speeds are rounded to SPEED_RESOLUTION: a bracket that cannot split further is done
-            active = [p for p in active if state[p]["lo"] < mids[p] < state[p]["hi"]]
+            still = [p for p in still if state[p]["lo"] < mids[p] < state[p]["hi"]]
+            done = [p for p in active if p not in set(still)]
+            for p in done:
+                s = state[p]
+                s["speed"], s["first_fail"] = s["lo"], s["hi"]
+            pending += checks_of(done)
+            active = still
             if not active:
                 break
-            res = evaluate([(*p, mids[p]) for p in active])
+            res = evaluate([(*p, mids[p]) for p in active] + pending)
+            record_checks(pending, res)
+            pending = []
             for p in active:
                 s, v = state[p], mids[p]
                 r = res[(*p, v)]
@@ -348,28 +381,8 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
                 else:
                     s["hi"], s["info"] = v, r
             refine()
-        for p in pairs:
-            s = state[p]
-            if s["status"] == "bracketed":
-                s["speed"], s["first_fail"] = s["lo"], s["hi"]
-        # monotonicity check below the result
-        checks = []
-        if check_below:
-            for p in pairs:
-                top = state[p]["speed"]
-                if top:
-                    for k in range(1, check_below + 1):
-                        v = _speed(lo + (top - lo) * k / (check_below + 1))
-                        if v > lo:
-                            checks.append((*p, v))
-        viol = {p: [] for p in pairs}
-        if checks:
-            res = evaluate(checks)
-            for c in checks:
-                r = res[c]
-                state[c[:2]]["runs"] += r[3]
-                if not ok(r[0]):
-                    viol[c[:2]].append((c[2], r[0], r[1]))
+        if pending:
+            record_checks(pending, evaluate(pending))
         qs = (quasi_static(base, directions, meths, op.name, (lo, hi), fixed=fixed)
               if quasi else None)
         for m in meths:

@@ -104,6 +104,36 @@ def test_monotonicity_violation_is_reported(tmp_path):
     assert "Monotonicity violations" in res.to_markdown()
 
 
+def split_run(scenario, overrides):
+    """UNB1:0.5 fails only at 3 m/s (not monotone); UNB1:0.1 succeeds below 2 m/s."""
+    CALLS.append(dict(overrides))
+    v = float(overrides["wind.speed"])
+    ok = v < 2.0 if float(overrides["unberthing.reset_distance"]) == 0.1 else v != 3.0
+    return {"scenario": scenario, "success": ok, "termination": "T_END", "jumps": 0, "modes": [], "metrics": {},
+            "wall_time_s": 0.0, "config": {}, "failed_criterion": None if ok else "clear_within",
+            "failure": None if ok else f"not clear at {v} m/s"}
+
+
+def test_a_pairs_checks_run_with_the_next_round_once_its_result_is_final(tmp_path):
+    """The monotonicity check below a result known after round 0 (above the range) runs with the first
+    bisection round, beside the other method's midpoint at the same wind (one departure prefix), not
+    in a round after the bisection; results and violations are those of the bisection as it stands."""
+    CALLS.clear()
+    res = envelope(BASE, [0], "UNB1:0.5,UNB1:0.1", speeds=(0.0, 6.0), tol=0.75, db=tmp_path / "e.db",
+                   workers=0, run_fn=split_run, quasi=False, check_below=1)
+    order = [(c["unberthing.reset_distance"], c["wind.speed"]) for c in CALLS]
+    a, b = res.row("UNB1:0.5", 0), res.row("UNB1:0.1", 0)
+    assert a.status == "above_range" and a.speed == 6.0
+    assert a.violations == [(3.0, 0.0, "clear_within")]                # its check, run early, counted
+    assert b.status == "bracketed" and (b.speed, b.first_fail) == (1.5, 2.25) and not b.violations
+    # round 0 (both ends of both pairs); round 1: UNB1:0.1's midpoint and UNB1:0.5's check, both at
+    # 3 m/s; then UNB1:0.1's midpoints 1.5 and 2.25 m/s, and its check at half its result, last
+    assert set(order[:4]) == {(0.5, 0.0), (0.5, 6.0), (0.1, 0.0), (0.1, 6.0)}
+    assert set(order[4:6]) == {(0.5, 3.0), (0.1, 3.0)}
+    assert order[6:] == [(0.1, 1.5), (0.1, 2.25), (0.1, 0.75)]
+    assert res.runs_total == len(order) == 9 and res.rounds == 5
+
+
 def test_operation_verdicts():
     def row(crit):
         return {"status": "failed" if crit else "ok", "result": {"success": crit is None,
