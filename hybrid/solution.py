@@ -62,6 +62,32 @@ def _frozen(a):
     return a
 
 
+def _poly_evaluator(d):
+    """A scalar-time evaluator of one step's explicit Runge-Kutta dense output ``d`` (scipy's
+    ``RkDenseOutput``: ``y_old + h Q [x, x^2, ...]`` with ``x = (t - t_old) / h``), or None for
+    any other interpolant.
+
+    scipy builds the power vector with ``np.tile`` and ``cumprod`` on every call; this forms it
+    by the same products in floats and takes the same ``Q.dot``, so it returns the interpolant's
+    floats (tests/hybrid/test_solution.py checks) at about a third of the cost."""
+    Q = getattr(d, "Q", None)
+    if Q is None or type(d).__name__ != "RkDenseOutput":
+        return None
+    t_a, h_f, h, y_old = float(d.t_old), float(d.h), d.h, d.y_old
+    dot, powers, empty = Q.dot, range(Q.shape[1]), np.empty
+    order = Q.shape[1]
+
+    def ev(t):
+        x = (t - t_a) / h_f
+        p = empty(order)
+        acc = 1.0
+        for k in powers:
+            acc *= x
+            p[k] = acc
+        return y_old + h * dot(p)     # Q.dot(p): the BLAS gemv of Q @ p, with less call overhead
+    return ev
+
+
 @dataclass(frozen=True)
 class FlowSegment:
     """One flow interval ``[t_start, t_end] x {j}``.
@@ -111,13 +137,17 @@ class FlowSegment:
             steps = self._steps
             if steps is not None:
                 s = float(t)
-                ts, interps, lo, hi = steps
+                ts, interps, evs, lo, hi = steps
                 # a zero takes the general path (a precaution: whether clipping -0.0 to a bound 0.0
                 # keeps its sign is numpy's choice)
                 if lo <= s <= hi and s != 0.0:
                     i = bisect_left(ts, s) - 1          # OdeSolution: searchsorted(side="left") - 1
                     last = len(interps) - 1
-                    return interps[0 if i < 0 else (last if i > last else i)](s)
+                    i = 0 if i < 0 else (last if i > last else i)
+                    ev = evs[i]
+                    if ev is None:
+                        ev = evs[i] = _poly_evaluator(interps[i]) or interps[i]
+                    return ev(s)
         t_arr = np.asarray(t, dtype=float)
         lo, hi = self.t[0], self.t[-1]
         span = max(abs(lo), abs(hi), 1.0) * 1e-12
@@ -139,8 +169,10 @@ class FlowSegment:
 
     @cached_property
     def _steps(self):
-        """``(step times, interpolants, t_start, t_end)`` of the dense output for the one-time
-        path of :meth:`__call__` (step times as a list of floats, for :func:`bisect.bisect_left`),
+        """``(step times, interpolants, evaluators, t_start, t_end)`` of the dense output for the
+        one-time path of :meth:`__call__` (step times as a list of floats, for
+        :func:`bisect.bisect_left`; an interpolant's evaluator, :func:`_poly_evaluator`, is made
+        on its first call),
         or None: no dense output, or not an ascending :class:`scipy.integrate.OdeSolution` that
         picks the lower step at a step time (``alt_segment=False``; scipy before 1.12 has no
         ``side`` and always does). Built on the first call.
@@ -156,7 +188,7 @@ class FlowSegment:
         interps = d.interpolants
         if not interps or len(ts) != len(interps) + 1:
             return None
-        return ts, interps, float(self.t[0]), float(self.t[-1])
+        return ts, interps, [None] * len(interps), float(self.t[0]), float(self.t[-1])
 
 
 class HybridSolution:

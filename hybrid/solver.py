@@ -81,7 +81,7 @@ import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolution, OdeSolver, Radau
 from scipy.optimize import brentq, minimize_scalar
 
-from .solution import FlowSegment, HybridSolution, TerminationCause
+from .solution import FlowSegment, HybridSolution, TerminationCause, _poly_evaluator
 from .system import HybridSystem, _as_state, _real, check_functions
 
 __all__ = ["solve", "METHODS", "PRIORITIES", "Priority", "check_functions"]
@@ -184,17 +184,7 @@ def _evaluator(sol):
             return np.array(out)
         return ev
 
-    dot, powers, empty = Q.dot, range(order), np.empty
-
-    def ev(t):
-        x = (t - t_a) / h_f
-        p = empty(order)
-        acc = 1.0
-        for k in powers:
-            acc *= x
-            p[k] = acc
-        return y_old + h * dot(p)     # Q.dot(p): the BLAS gemv of Q @ p, with less call overhead
-    return ev
+    return _poly_evaluator(sol)
 
 
 def _is_int(v):
