@@ -234,7 +234,8 @@ class Plant:
                     break
             else:                  # every wall free: the guard needs neither the velocity nor the load
                 return -self.quay.free_jump_guard(xl[_ETA], xl[_Z0:])
-        return -self.quay.contact_jump_guard(xl[_ETA], xl[_NU], xl[_Z0:], self._ext(xl))
+        # the load (wind, thrust) only where a transition reads a wall's multiplier
+        return -self.quay.contact_jump_guard(xl[_ETA], xl[_NU], xl[_Z0:], lambda: self._ext(xl))
 
     def jump(self, x, u):
         xl = x if type(x) is list else x.tolist()

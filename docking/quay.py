@@ -622,12 +622,17 @@ class Quay:
 
     def contact_jump_guard(self, eta, nu, z, tau_ext):
         """:meth:`jump_guard` without its every-wall-free shortcut (the same value in every mode), for
-        a caller that has made that test itself (:meth:`docking.plant.Plant.contact_guard`)."""
+        a caller that has made that test itself (:meth:`docking.plant.Plant.contact_guard`).
+
+        ``tau_ext``: the load (3 floats), or a function of no arguments that returns it, called only
+        where a transition reads a wall's multiplier (the plant's wind and thrust are then computed
+        only where they count)."""
         return max(self._transitions(eta, nu, z, self._guard_multipliers(eta, nu, z, tau_ext)), key=_VALUE)[0]
 
     def _guard_multipliers(self, eta, nu, z, tau_ext):
         """The multipliers ``lam`` the transitions read: ``[None] * n_walls`` without a contact
-        evaluation when every wall is in one of the model's ``multiplier_free_modes``."""
+        evaluation when every wall is in one of the model's ``multiplier_free_modes``. ``tau_ext``
+        as for :meth:`contact_jump_guard`."""
         lf = self._multiplier_free_modes
         if lf:
             for k in self._mode_slots:
@@ -635,6 +640,8 @@ class Quay:
                     break
             else:                                 # no transition reads a multiplier: no contact load
                 return [None] * self.n_walls
+        if callable(tau_ext):
+            tau_ext = tau_ext()
         return self._evaluate(eta, nu, z, tau_ext)[6]
 
     def free_jump_guard(self, eta, z):

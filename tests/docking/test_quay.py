@@ -357,6 +357,29 @@ def test_jump_guard_and_jump_skip_the_contact_evaluation_in_multiplier_free_mode
             assert calls.get(q, 0) == calls[full] - 1
 
 
+@pytest.mark.parametrize("model", ["step", "rigid", "fender"])
+def test_a_lazy_load_is_asked_for_only_where_a_transition_reads_a_multiplier(model):
+    """contact_jump_guard with the load as a function: it is not called with every wall in a
+    multiplier-free mode, called once otherwise, and the guard is the one the load itself gives."""
+    q = Q.Quay(Q.thesis_corner(), model, CS3, TH)
+    nu, tau = (0.012, -0.004, 0.002), (0.4, 0.3, 0.05)
+    free = set(q.contact.multiplier_free_modes)
+    modes = sorted(free | {1.0, 2.0} if q.contact.constrained_mode is not None else free | {1.0})
+    asked = []
+
+    def load():
+        asked.append(1)
+        return tau
+    for m0 in modes:
+        for m1 in modes:
+            for n in (3.0 - 1e-3, 3.0 + 1e-3):
+                eta, z = (n, 4.0, 0.3), [m0, 0.0, 0.0, 0.0, m1, 0.0, 0.0, 0.0]
+                asked.clear()
+                assert q.contact_jump_guard(eta, nu, z, load) == q.contact_jump_guard(eta, nu, z, tau)
+                assert len(asked) == (0 if {m0, m1} <= free else 1), (m0, m1)
+    assert any(not ({a, b} <= free) for a in modes for b in modes)    # both branches were taken
+
+
 def test_impulse_along_given_normals_equals_the_public_impulse_bit_for_bit():
     """Quay._impulse (the normals built once, zero targets not subtracted), as project_into uses it, gives
     what Quay.impulse gives with zero targets."""
