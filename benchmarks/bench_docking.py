@@ -6,11 +6,17 @@ in the same run, the same closed-loop flow map integrated by fixed-step explicit
 (dt = 0.01 s, no events: what a hand-written simulator loop costs, the style of Fossen's
 PythonVehicleSimulator).
 
-    python benchmarks/bench_docking.py [--quick]
+    python benchmarks/bench_docking.py [--quick] [--seeds K]
+
+Python's hash seed moves a solve's instruction count by about 0.7 % (docs/envelopes.md, Cost), so
+one process's timing of the thesis case carries that spread: ``--seeds K`` also times it in K fresh
+processes with ``PYTHONHASHSEED`` = 0 .. K-1 (CPU time, best of the repeats in each) and prints
+each and their range. The header names the seed of this process.
 """
 
 import argparse
 import os
+import subprocess
 import sys
 import time
 import timeit
@@ -51,11 +57,48 @@ def euler_baseline(loop, t_end, dt=0.01):
     return time.perf_counter() - t0
 
 
+#: The thesis case of the issue's single-run target (issue 12: one 400 s case in <= 50 ms).
+THESIS_CASE = "s2_unb2_sw1_ff"
+
+
+def cpu_best(name=THESIS_CASE, repeat=5):
+    """CPU time (s) of one solve of scenario ``name``, best of ``repeat`` (after one warm-up solve)."""
+    loop = closed_loop.build(scenario.load(name))
+    loop.solve()
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.process_time()
+        loop.solve()
+        best = min(best, time.process_time() - t0)
+    return best
+
+
+def hash_seed_spread(k, name=THESIS_CASE, repeat=5):
+    """:func:`cpu_best` of ``name`` in ``k`` fresh processes, ``PYTHONHASHSEED`` = 0 .. k-1 (ms each)."""
+    out = []
+    for seed in range(k):
+        env = dict(os.environ, PYTHONHASHSEED=str(seed))
+        r = subprocess.run([sys.executable, os.path.abspath(__file__), "--one", name, "--repeat", str(repeat)],
+                           env=env, capture_output=True, text=True, check=True)
+        out.append(float(r.stdout.split()[-1]))
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one repeat, fewer cases")
+    ap.add_argument("--seeds", type=int, default=0, metavar="K",
+                    help=f"also time {THESIS_CASE} in K processes with PYTHONHASHSEED 0..K-1")
+    ap.add_argument("--one", metavar="NAME", help=argparse.SUPPRESS)      # a --seeds child: print CPU ms
+    ap.add_argument("--repeat", type=int, default=5, help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.one:
+        print(f"{cpu_best(a.one, a.repeat) * 1e3:.3f}")
+        return
+    if a.seeds < 0:
+        raise SystemExit(f"bench_docking: --seeds must be >= 0, got {a.seeds}")
     rep = 1 if a.quick else 3
+    print(f"PYTHONHASHSEED of this process: {os.environ.get('PYTHONHASHSEED', 'random')}")
     names = [n for n, _ in scenario.list_scenarios()]
     if a.quick:
         names = names[:3]
@@ -105,6 +148,12 @@ def main():
     ref = accuracy(rep)
     print()
     solver_levers(rep, ref=ref)
+    if a.seeds:
+        ms = hash_seed_spread(a.seeds)
+        print()
+        print(f"{THESIS_CASE}, CPU ms (best of 5) in {a.seeds} processes, PYTHONHASHSEED 0..{a.seeds - 1}: "
+              + ", ".join(f"{v:.1f}" for v in ms)
+              + f"; range {min(ms):.1f}-{max(ms):.1f} ({100 * (max(ms) / min(ms) - 1):.1f} %), target <= 50 ms")
 
 
 #: metrics compared with the tight-tolerance reference (switch times and the judged values)

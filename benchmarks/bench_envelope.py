@@ -71,7 +71,8 @@ def main(argv=None):
     ap.add_argument("--figure-step", type=float, default=10.0,
                     help="part 3: direction step, deg (10: the figure, 539 runs; 5: 72 directions, ~1,085 runs)")
     a = ap.parse_args(argv)
-    print(f"CPUs available: {len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()}")
+    print(f"CPUs available: {len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()}; "
+          f"PYTHONHASHSEED {os.environ.get('PYTHONHASHSEED', 'random')} (the workers inherit it)")
 
     if not a.skip_fake:
         cost = a.cost_ms / 1000.0
