@@ -6,6 +6,10 @@ in the same run, the same closed-loop flow map integrated by fixed-step explicit
 (dt = 0.01 s, no events: what a hand-written simulator loop costs, the style of Fossen's
 PythonVehicleSimulator).
 
+Then the solver's floor at the thesis case's counts: the same span, tolerances, number of
+jumps and about as many steps on maps that cost next to nothing (what no model, however fast,
+removes), beside the case in the same run.
+
     python benchmarks/bench_docking.py [--quick] [--seeds K]
 
 Python's hash seed moves a solve's instruction count by about 0.7 % (docs/envelopes.md, Cost), so
@@ -71,6 +75,43 @@ def cpu_best(name=THESIS_CASE, repeat=5):
         loop.solve()
         best = min(best, time.process_time() - t0)
     return best
+
+
+def solver_floor(name=THESIS_CASE, repeat=5):
+    """The solver's own cost at the thesis case's counts: CPU ms of the case, and of a system whose
+    maps cost next to nothing (a 48-state linear flow, about 0.5 us per call, and a jump set
+    ``x_0 >= T`` with ``x_0' = 1``, reset at each jump) integrated over the same span with the
+    same tolerances, the same number of jumps and about as many steps (``max_step`` the case's
+    mean step). The difference is what the docking models cost; the floor is what no model,
+    however fast, removes (scipy's RK45 step, the event scan, location and the jump bookkeeping).
+    Returns ``(case ms, floor ms, case (steps, jumps), floor (steps, jumps))``."""
+    import hybrid
+    cfg = scenario.load(name)
+    loop = closed_loop.build(cfg)
+    sol = loop.solve()
+    case = cpu_best(name, repeat)
+    sim, T = cfg["sim"], float(sol.t_final)
+    n = len(loop.state_names)
+    A = -0.05 * np.eye(n) + 0.2 * (np.eye(n, k=1) - np.eye(n, k=-1))
+    A[0, :] = 0.0
+    b = np.zeros(n)
+    b[0] = 1.0
+    period = T / max(sol.jump_count, 1)
+
+    def reset(x):
+        y = x.copy()
+        y[0] = 0.0
+        return y
+    H = hybrid.HybridSystem(lambda x: A.dot(x) + b, reset, jump_set=hybrid.Sublevel(lambda x: period - x[0]))
+    x0 = np.ones(n)
+    x0[0] = 0.0
+    kw = dict(rtol=sim["rtol"], atol=sim["atol"], max_step=min(float(sim["max_step"]), T / sol.nsteps))
+    best, fs = np.inf, None
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fs = hybrid.solve(H, x0, (0.0, T), 10 * sol.jump_count + 10, **kw)
+        best = min(best, time.process_time() - t0)
+    return case * 1e3, best * 1e3, (sol.nsteps, sol.jump_count), (fs.nsteps, fs.jump_count)
 
 
 def hash_seed_spread(k, name=THESIS_CASE, repeat=5):
@@ -148,6 +189,12 @@ def main():
     ref = accuracy(rep)
     print()
     solver_levers(rep, ref=ref)
+    case, floor, (cs, cj), (fs, fj) = solver_floor()
+    print()
+    print(f"the solver's floor at {THESIS_CASE}'s counts (CPU best of 5): the case {case:.1f} ms ({cs} steps, "
+          f"{cj} jumps); the same span, tolerances and counts on maps of about 0.5 us {floor:.1f} ms ({fs} steps, "
+          f"{fj} jumps): {100 * floor / case:.0f} % of the case, {case - floor:.1f} ms for the docking models "
+          "(the 50 ms target leaves them 50 ms less the floor)")
     if a.seeds:
         ms = hash_seed_spread(a.seeds)
         print()

@@ -155,8 +155,9 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
         Further overrides of every run (e.g. ``{"criteria.clear_within": 45}``); they win over
         the operation's defaults but not over its forced criteria or the method keys.
     check_below : int
-        Monotonicity check: after bisection, also run this many speeds evenly spaced below the
-        result; a failure there is reported in ``row.violations`` (the result is not changed).
+        Monotonicity check: once a pair's bisection is done, also run this many speeds evenly
+        spaced below its result (with the next round's midpoints); a failure there is reported in
+        ``row.violations`` (the result is not changed).
     run_fn : callable, optional
         Run function (signature of :func:`docking.api.run_json`); for tests and benchmarks.
     validate : bool, optional
