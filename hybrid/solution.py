@@ -73,7 +73,10 @@ def _poly_evaluator(d):
     Q = getattr(d, "Q", None)
     if Q is None or type(d).__name__ != "RkDenseOutput":
         return None
-    t_a, h_f, h, y_old = float(d.t_old), float(d.h), d.h, d.y_old
+    try:
+        t_a, h_f, h, y_old = float(d.t_old), float(d.h), d.h, d.y_old
+    except AttributeError:           # a scipy whose interpolant keeps other attributes: call it
+        return None
     dot, powers, empty = Q.dot, range(Q.shape[1]), np.empty
     order = Q.shape[1]
 

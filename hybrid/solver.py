@@ -184,7 +184,7 @@ def _evaluator(sol):
             return np.array(out)
         return ev
 
-    return _poly_evaluator(sol)
+    return _poly_evaluator(sol) or sol
 
 
 def _is_int(v):

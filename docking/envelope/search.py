@@ -362,7 +362,8 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
             mids = {p: _speed(0.5 * (state[p]["lo"] + state[p]["hi"])) for p in still}
             # speeds are rounded to SPEED_RESOLUTION: a bracket that cannot split further is done
             still = [p for p in still if state[p]["lo"] < mids[p] < state[p]["hi"]]
-            done = [p for p in active if p not in set(still)]
+            kept = set(still)
+            done = [p for p in active if p not in kept]
             for p in done:
                 s = state[p]
                 s["speed"], s["first_fail"] = s["lo"], s["hi"]
