@@ -79,12 +79,13 @@ def cpu_best(name=THESIS_CASE, repeat=5):
 
 def solver_floor(name=THESIS_CASE, repeat=5):
     """The solver's own cost at the thesis case's counts: CPU ms of the case, and of a system whose
-    maps cost next to nothing (a 48-state linear flow, about 0.5 us per call, and a jump set
+    maps cost next to nothing (a linear flow with as many states as the case, and a jump set
     ``x_0 >= T`` with ``x_0' = 1``, reset at each jump) integrated over the same span with the
     same tolerances, the same number of jumps and about as many steps (``max_step`` the case's
     mean step). The difference is what the docking models cost; the floor is what no model,
     however fast, removes (scipy's RK45 step, the event scan, location and the jump bookkeeping).
-    Returns ``(case ms, floor ms, case (steps, jumps), floor (steps, jumps))``."""
+    Returns ``(case ms, floor ms, case (steps, jumps), floor (steps, jumps), states, us per flow
+    map call, us per guard call)`` (the last two the floor system's, measured)."""
     import hybrid
     cfg = scenario.load(name)
     loop = closed_loop.build(cfg)
@@ -105,13 +106,16 @@ def solver_floor(name=THESIS_CASE, repeat=5):
     H = hybrid.HybridSystem(lambda x: A.dot(x) + b, reset, jump_set=hybrid.Sublevel(lambda x: period - x[0]))
     x0 = np.ones(n)
     x0[0] = 0.0
+    f, g = H._f, H.jump_set.guard()
+    us_f = min(timeit.repeat(lambda: f(x0, 0.0, 0), number=5000, repeat=5)) / 5000 * 1e6
+    us_g = min(timeit.repeat(lambda: g(x0, 0.0, 0), number=5000, repeat=5)) / 5000 * 1e6
     kw = dict(rtol=sim["rtol"], atol=sim["atol"], max_step=min(float(sim["max_step"]), T / sol.nsteps))
     best, fs = np.inf, None
     for _ in range(repeat):
         t0 = time.process_time()
         fs = hybrid.solve(H, x0, (0.0, T), 10 * sol.jump_count + 10, **kw)
         best = min(best, time.process_time() - t0)
-    return case * 1e3, best * 1e3, (sol.nsteps, sol.jump_count), (fs.nsteps, fs.jump_count)
+    return case * 1e3, best * 1e3, (sol.nsteps, sol.jump_count), (fs.nsteps, fs.jump_count), n, us_f, us_g
 
 
 def hash_seed_spread(k, name=THESIS_CASE, repeat=5):
@@ -189,11 +193,12 @@ def main():
     ref = accuracy(rep)
     print()
     solver_levers(rep, ref=ref)
-    case, floor, (cs, cj), (fs, fj) = solver_floor()
+    case, floor, (cs, cj), (fs, fj), n, us_f, us_g = solver_floor()
     print()
     print(f"the solver's floor at {THESIS_CASE}'s counts (CPU best of 5): the case {case:.1f} ms ({cs} steps, "
-          f"{cj} jumps); the same span, tolerances and counts on maps of about 0.5 us {floor:.1f} ms ({fs} steps, "
-          f"{fj} jumps): {100 * floor / case:.0f} % of the case, {case - floor:.1f} ms for the docking models "
+          f"{cj} jumps); the same span, tolerances and counts on a {n}-state system whose flow map takes "
+          f"{us_f:.2f} us and guard {us_g:.2f} us {floor:.1f} ms ({fs} steps, {fj} jumps): "
+          f"{100 * floor / case:.0f} % of the case, {case - floor:.1f} ms for the docking models "
           "(the 50 ms target leaves them 50 ms less the floor)")
     if a.seeds:
         ms = hash_seed_spread(a.seeds)

@@ -164,7 +164,10 @@ def _evaluator(sol):
     Q = getattr(sol, "Q", None)
     if Q is None or type(sol).__name__ != "RkDenseOutput":
         return sol
-    t_old, h, y_old = sol.t_old, sol.h, sol.y_old
+    try:
+        t_old, h, y_old = sol.t_old, sol.h, sol.y_old
+    except AttributeError:           # a scipy whose interpolant keeps other attributes: call it
+        return sol
     # the power vector in floats (the same operations as on numpy scalars, without their overhead)
     t_a, h_f = float(t_old), float(h)
     n, order = Q.shape

@@ -334,24 +334,28 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
         # next round's midpoints (the same wind as another pair's midpoint is then one departure
         # prefix, docking.envelope.fast) instead of a round of their own at the end
         viol = {p: [] for p in pairs}
-        checked = set()
+        checked = set()              # pairs whose checks have run (or that have none): out of the bar's bound
 
         def checks_of(done):
             out = []
             for p in done:
-                checked.add(p)
                 top = state[p]["speed"]
+                mine = []
                 if check_below and top:
                     for k in range(1, check_below + 1):
                         v = _speed(lo + (top - lo) * k / (check_below + 1))
                         if v > lo:
-                            out.append((*p, v))
+                            mine.append((*p, v))
+                if not mine:
+                    checked.add(p)
+                out += mine
             return out
 
         def record_checks(checks, res):
             for c in checks:
                 r = res[c]
                 state[c[:2]]["runs"] += r[3]
+                checked.add(c[:2])
                 if not ok(r[0]):
                     viol[c[:2]].append((c[2], r[0], r[1]))
 

@@ -250,3 +250,41 @@ def test_reported_failure_is_the_first_failing_seed_in_seed_order(tmp_path):
                    db=tmp_path / "s.db", workers=0, run_fn=seed_text_run, quasi=False, check_below=0)
     r = res.row("UNB1:0.5", 90)
     assert r.first_fail == 4.0 and r.failure == "seed 2"
+
+
+class _Bar:
+    """Stands in for the envelope's progress bar: records every total it is given."""
+
+    def __init__(self, name, total):
+        self.n, self.total, self.totals = 0, total, [(0, total)]
+
+    def update(self, k=1):
+        self.n += k
+
+    def set_total(self, total):
+        self.total = max(int(total), self.n)
+        self.totals.append((self.n, self.total))
+
+    def set_postfix(self, **kw):
+        pass
+
+    def write(self, text):
+        pass
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("check_below", [0, 1, 2])
+def test_the_progress_total_stays_an_upper_bound_while_checks_wait(tmp_path, monkeypatch, check_below):
+    """Checks queued for the next round count in the bar's total until they have run: the total never
+    drops below the runs the envelope makes (it did when a pair's checks were taken off on queuing)."""
+    from docking.envelope import search
+    bars = []
+    monkeypatch.setattr(search, "_SearchBar", lambda name, total: bars.append(_Bar(name, total)) or bars[-1])
+    res = envelope(BASE, [0, 90, 180], "UNB1:0.5,UNB1:0.1", speeds=(0.0, 2.0), tol=0.5, db=tmp_path / "e.db",
+                   workers=0, run_fn=fake_run, quasi=False, check_below=check_below, progress=True)
+    (bar,) = bars
+    assert bar.n == res.runs_total
+    assert all(total >= res.runs_total for _, total in bar.totals), bar.totals
+    assert any(s.status == "above_range" for s in res.rows) and any(s.status == "bracketed" for s in res.rows)
