@@ -39,7 +39,7 @@ def _oscillator():
                         flow_set=Sublevel(lambda x: x[2] - 1.5), jump_set=Superlevel(lambda x: x[2] - 1.5))
 
 
-@pytest.fixture(scope="module", params=["RK45", "DOP853", "Radau"])
+@pytest.fixture(scope="module", params=["RK45", "RK23", "DOP853", "Radau"])
 def flows(request):
     sol = solve(_oscillator(), [1.0, 0.0, 0.0], (1.0, 7.0), method=request.param, rtol=1e-8, atol=1e-10,
                 max_step=0.3)
@@ -64,6 +64,30 @@ def test_one_time_path_is_the_general_path(flows):
         assert np.allclose(seg(seg.t_start), seg.x[0], rtol=0, atol=1e-12)
         assert np.allclose(seg(seg.t_end), seg.x[-1], rtol=0, atol=1e-9)
     assert n > 60
+
+
+@pytest.mark.parametrize("method", ["RK45", "RK23"])
+def test_one_time_path_is_the_general_path_on_a_larger_system(method):
+    """Past the solver's small-system size (its own evaluator then differs), 30 states: the one-time
+    path's direct polynomial (hybrid.solution._poly_evaluator) gives the interpolant's floats."""
+    n = 30
+    A = -0.05 * np.eye(n) + 0.3 * (np.eye(n, k=1) - np.eye(n, k=-1))
+    A[0, :] = 0.0
+    b = np.zeros(n)
+    b[0] = 1.0
+    H = HybridSystem(lambda x: A @ x + b, lambda x: np.concatenate([[0.0], -x[1:]]),
+                     jump_set=Superlevel(lambda x: x[0] - 1.3))
+    sol = solve(H, np.linspace(1.0, -1.0, n) * np.r_[0.0, np.ones(n - 1)], (0.0, 6.0), method=method,
+                rtol=1e-7, atol=1e-9, max_step=0.2)
+    segs = [s for s in sol.segments if s.dense is not None and s.t.size >= 3]
+    assert len(segs) >= 3 and sol.jump_count >= 3
+    k = 0
+    for seg in segs:
+        ts = np.asarray(seg.t)
+        for tt in np.concatenate([ts, 0.5 * (ts[:-1] + ts[1:]), 0.3 * ts[:-1] + 0.7 * ts[1:]]):
+            assert _same(seg, tt).shape == (n,)
+            k += 1
+    assert k > 60
 
 
 def test_one_time_path_skips_the_general_call(flows):
