@@ -69,13 +69,13 @@ def measure_all(fns, n, repeat):
     return [(b, float(np.max(np.abs(tk - exact) / exact))) for b, tk in zip(best, times)]
 
 
-def sampled_data_case(n_jumps=5000):
+def sampled_data_case(n_jumps=5000, event_locate="illinois"):
     """x' = u, u <- -x every 1 ms, on t_span=(0, 1e9) with max_step=1e-3 (the horizon must not matter)."""
     T = 1e-3
     H = hybrid.HybridSystem(lambda x: np.array([x[1], 0.0, 1.0]), lambda x: np.array([x[0], -x[0], 0.0]),
                             flow_set=hybrid.Sublevel(lambda x: x[2] - T), jump_set=hybrid.Sublevel(lambda x: T - x[2]))
     t0 = time.perf_counter()
-    sol = hybrid.solve(H, [1.0, -1.0, 0.0], (0.0, 1e9), n_jumps, max_step=T)
+    sol = hybrid.solve(H, [1.0, -1.0, 0.0], (0.0, 1e9), n_jumps, max_step=T, event_locate=event_locate)
     wall = time.perf_counter() - t0
     err = float(np.max(np.abs(sol.jump_times - T * np.arange(1, sol.jump_count + 1))))
     return sol, wall, err
@@ -149,10 +149,18 @@ def main():
     for name, wall, err in results:
         print(f"{name:48s} {wall:8.3f} {1e3 * wall / a.jumps:8.3f} {err:12.2e} {wall / base:6.2f}")
     print("targets: error < 1e-10, ratio <= 0.7 (issue 8)")
-    sol, wall, err = sampled_data_case()
-    print(f"\nsampled data, 1 kHz, t_span=(0, 1e9), max_step=1e-3: {sol.jump_count} jumps, termination "
-          f"{sol.termination}, t_final {sol.t_final:.6g}, max |t_k - k T| {err:.2e}, "
-          f"{1e3 * wall / max(1, sol.jump_count):.3f} ms/jump")
+    print()
+    base_ms = None
+    for loc in ("illinois", "dekker"):
+        best = None
+        for _ in range(a.repeat):
+            sol, wall, err = sampled_data_case(event_locate=loc)
+            best = wall if best is None else min(best, wall)
+        ms = 1e3 * best / max(1, sol.jump_count)
+        base_ms = base_ms or ms
+        print(f"sampled data, 1 kHz, t_span=(0, 1e9), max_step=1e-3, event_locate={loc!r}: {sol.jump_count} jumps, "
+              f"termination {sol.termination}, t_final {sol.t_final:.6g}, max |t_k - k T| {err:.2e}, "
+              f"{ms:.3f} ms/jump ({base_ms / ms:.2f}x the default)")
     print("\ngrazing (default settings)                jumps  event_scan=0  expected  wall s   t_jump")
     for name, found, blind, exp, wall, tj in grazing_cases():
         print(f"{name:40s} {found:6d} {blind:13d} {exp:9d} {wall:7.4f}   {tj}")

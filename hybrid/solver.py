@@ -279,7 +279,7 @@ def _check_steps(n, t0, tf, rtol, atol, set_tol, max_step, first_step, event_sca
 def solve(system, x0, t_span, j_max=10**6, *, j0=0, priority="jump", method="RK45", rtol=1e-6, atol=1e-9,
           max_step=np.inf, first_step=None, event_scan=4, set_tol=1e-9, zeno_jumps=50, zeno_time=None,
           zeno_ratio=1e-6, on_zeno=None, max_steps=10**6, rng=None, dense_output=True, solver_options=None,
-          check=True, stop=None):
+          check=True, stop=None, event_locate="illinois"):
     """Solve a hybrid system from ``x0`` on ``t_span`` with at most ``j_max`` jumps (HyEQ: ``HybridSystem.solve``).
 
     Parameters
@@ -315,6 +315,16 @@ def solve(system, x0, t_span, j_max=10**6, *, j0=0, priority="jump", method="RK4
         end (0: step ends only, and no grazing checks inside steps).
     set_tol : float
         Absolute tolerance on guard values for membership in C and D.
+    event_locate : {"illinois", "dekker"}
+        How a crossing found in a step is located (both to two ulps of t, on the crossed side):
+        ``"illinois"`` (the default) is regula falsi with Illinois scaling; ``"dekker"`` adds
+        Dekker's rule (no trial point closer than the tolerance to an end of the bracket) and
+        Anderson-Bjorck scaling, as :func:`hybrid.solve_ensemble` locates. ``"dekker"`` needs far
+        fewer guard evaluations where a guard is nearly linear in t near its crossing (a
+        sampled-data timer: 1 per event instead of 38, each jump about 1.8x faster), and about
+        as many elsewhere (the bouncing ball: 21 against 22). The default stays because a
+        solution's event times are part of its results: the two differ by up to two ulps of t,
+        which can decide a run balanced on a knife edge (the docking scenarios keep the default).
     zeno_jumps : int
         Length of a burst of instantaneous jumps after which a repeating state is judged
         chattering (ZENO); a burst ends ZENO regardless at ``100 * zeno_jumps``.
@@ -367,6 +377,8 @@ def solve(system, x0, t_span, j_max=10**6, *, j0=0, priority="jump", method="RK4
         raise ValueError(f"t_span must start at the continued solution's t_final={prev.t_final!r}, got {t0!r}")
     if stop is not None and not callable(stop):
         raise TypeError(f"stop must be None or a callable (x, t, j) -> bool, got {type(stop).__name__}")
+    if event_locate not in _LOCATORS:
+        raise ValueError(f"event_locate must be one of {', '.join(map(repr, _LOCATORS))}, got {event_locate!r}")
     if check:
         check_functions(system, x0, t0, j0, jump=None, tol=set_tol)
     run = _Run(system, method_cls, t0, tf, j_max, int(j0), priority, rtol, atol, max_step, first_step,
@@ -377,6 +389,7 @@ def solve(system, x0, t_span, j_max=10**6, *, j0=0, priority="jump", method="RK4
             and prev.t[-2] == prev.t[-1]:
         x_minus = np.array(prev.x[-2], dtype=float)
     run.stop = stop
+    run.dekker = event_locate == "dekker"
     if prev is not None:
         run._next_h = getattr(prev, "_resume_h", None)
         run._last_L = getattr(prev, "_resume_L", None)
@@ -416,6 +429,7 @@ class _Run:
         self.dense = dense_output or event_scan > 0
         self.keep_dense = dense_output
         self.solver_options = solver_options
+        self.dekker = False           # event_locate="dekker" (solve sets it)
         self.nfev = 0
         self.nsteps = 0
         self.reuse_step = True
@@ -992,7 +1006,8 @@ class _Run:
         gb = gfun(tb) if gb is None else float(gb)
         if gb == 0.0:
             return tb
-        return _illinois(gfun, ta, tb, ga, gb, 2 * math.ulp(max(abs(ta), abs(tb))), crossed=rising, tol=self.tol)
+        return _illinois(gfun, ta, tb, ga, gb, 2 * math.ulp(max(abs(ta), abs(tb))), crossed=rising, tol=self.tol,
+                         dekker=self.dekker)
 
     def _stop(self, outcome, te, ev, seg_t, seg_x):
         xe = np.asarray(ev(te), dtype=float)
@@ -1038,7 +1053,11 @@ def _finite(v):
     return math.isfinite(v.dot(v)) or bool(np.isfinite(v).all())
 
 
-def _illinois(g, a, b, ga, gb, xtol, crossed=True, tol=math.inf):
+#: The values of ``solve(event_locate=...)``.
+_LOCATORS = ("illinois", "dekker")
+
+
+def _illinois(g, a, b, ga, gb, xtol, crossed=True, tol=math.inf, dekker=False):
     """The crossing of ``g`` in ``(a, b]``: the Illinois variant of regula falsi on a bracket.
 
     ``g(a)`` is on the side the flow comes from, ``g(b)`` on the other (or zero). Returns a
@@ -1051,6 +1070,12 @@ def _illinois(g, a, b, ga, gb, xtol, crossed=True, tol=math.inf):
     event on the bouncing ball) but without scipy's per-call wrapper, and unbiased where
     ``brentq`` plus a one-sided nudge biased every event by an ulp of t. A bisection step
     whenever the secant leaves the bracket.
+
+    ``dekker`` (``solve(event_locate="dekker")``): no trial point closer than ``xtol`` to an end
+    of the bracket (Dekker's rule, as in Brent's method), so that once the secant has converged
+    on one end the next point straddles the crossing and closes the bracket, and the end that
+    stays twice is scaled by ``1 - g(c)/g(replaced end)`` (Anderson-Bjorck; 0.5 where that is
+    not positive): the scalar form of ``hybrid.ensemble._illinois``.
     """
     side = 0
     b_pos = gb > 0.0
@@ -1058,6 +1083,29 @@ def _illinois(g, a, b, ga, gb, xtol, crossed=True, tol=math.inf):
         w = b - a
         if w <= xtol:
             break
+        if dekker:
+            c = b - gb * w / (gb - ga) if gb != ga else math.nan
+            if w > 2.0 * xtol and math.isfinite(c):
+                lo, hi = a + xtol, b - xtol
+                c = lo if c < lo else (hi if c > hi else c)
+            else:
+                c = a + 0.5 * w
+            gc = g(c)
+            if gc == 0.0:
+                return c
+            if (gc > 0.0) == b_pos:
+                if side == -1:
+                    m = 1.0 - gc / gb
+                    ga *= m if m > 0.0 else 0.5
+                b, gb = c, gc
+                side = -1
+            else:
+                if side == 1:
+                    m = 1.0 - gc / ga
+                    gb *= m if m > 0.0 else 0.5
+                a, ga = c, gc
+                side = 1
+            continue
         c = b - gb * w / (gb - ga) if gb != ga else a + 0.5 * w
         if not (a < c < b):
             c = a + 0.5 * w

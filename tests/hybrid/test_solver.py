@@ -293,3 +293,67 @@ class TestValidation:
         H = ball(Sublevel(lambda x: x[0]) & Sublevel(lambda x: x[1]))
         sol = solve(H, [1.0, 0.0], (0.0, 1.5), method=method, rtol=1e-9, atol=1e-11)
         assert sol.jump_times[0] == pytest.approx(math.sqrt(2 / 9.81), rel=1e-6)
+
+
+# -- event_locate: Dekker's rule as an option ------------------------------------------------------------
+
+def _sampled_data(T=1e-3):
+    """x' = u, u <- -x every T (a timer x[2]): the guard of every event is linear in t."""
+    return HybridSystem(lambda x: np.array([x[1], 0.0, 1.0]), lambda x: np.array([x[0], -x[0], 0.0]),
+                        flow_set=Sublevel(lambda x: x[2] - T), jump_set=Sublevel(lambda x: T - x[2]))
+
+
+def _counted(system):
+    """The system with its jump guard counting its calls (in calls[0])."""
+    calls = [0]
+    h = system.jump_set.guard()
+
+    def guard(x, t, j):
+        calls[0] += 1
+        return h(x, t, j)
+    return HybridSystem(system._f, system._g, flow_set=system.flow_set, jump_set=Sublevel(guard)), calls
+
+
+def test_event_locate_dekker_closes_a_linear_crossing_in_a_few_evaluations():
+    """On a timer guard Illinois creeps from one side (about 38 evaluations per location); Dekker's rule
+    straddles the crossing once the secant has converged. Both give every jump at k T to the same
+    accuracy, in the same number of jumps."""
+    T, n = 1e-3, 400
+    out = {}
+    for loc in ("illinois", "dekker"):
+        H, calls = _counted(_sampled_data(T))
+        sol = solve(H, [1.0, -1.0, 0.0], (0.0, 1.0), n, max_step=T, event_locate=loc)
+        assert sol.jump_count == n and sol.termination == TerminationCause.J_END
+        err = np.max(np.abs(np.asarray(sol.jump_times) - T * np.arange(1, n + 1)))
+        assert err < 1e-12
+        out[loc] = calls[0] / n
+    # guard calls per jump, the step's scan (5) included: about 8 against 48
+    assert out["dekker"] < 12 and 4 * out["dekker"] < out["illinois"], out
+
+
+def test_event_locate_dekker_keeps_the_location_contract():
+    """A crossing of a guard linear in t at an irrational time: within two ulps of it, on the crossed
+    side (the guard there <= 0), with either locator."""
+    T = math.pi / 7
+    H = HybridSystem(lambda x: np.array([1.0]), lambda x: np.array([0.0]), jump_set=Sublevel(lambda x: T - x[0]))
+    for loc in ("illinois", "dekker"):
+        sol = solve(H, [0.0], (0.0, 1.0), 1, max_step=0.3, event_locate=loc)
+        (tj,) = sol.jump_times
+        x_minus = sol.x[np.flatnonzero(np.diff(sol.j))[0]]
+        assert abs(tj - T) <= 2 * math.ulp(T) and T - x_minus[0] <= 0.0, (loc, tj - T)
+
+
+def test_event_locate_default_is_illinois_bit_for_bit():
+    from hybrid.examples import bouncing_ball
+    H = bouncing_ball.system(9.81, 0.9)
+    a = solve(H, [1.0, 0.0], (0.0, 5.0), 30, rtol=1e-9, atol=1e-12)
+    b = solve(H, [1.0, 0.0], (0.0, 5.0), 30, rtol=1e-9, atol=1e-12, event_locate="illinois")
+    c = solve(H, [1.0, 0.0], (0.0, 5.0), 30, rtol=1e-9, atol=1e-12, event_locate="dekker")
+    assert a.t.tobytes() == b.t.tobytes() and a.x.tobytes() == b.x.tobytes()
+    assert a.jump_count == c.jump_count and np.allclose(a.jump_times, c.jump_times, rtol=1e-10, atol=0)
+
+
+@pytest.mark.parametrize("bad", ["brent", "Dekker", None, 1])
+def test_event_locate_refuses_other_values(bad):
+    with pytest.raises(ValueError, match="event_locate must be one of 'illinois', 'dekker'"):
+        solve(_sampled_data(), [1.0, -1.0, 0.0], (0.0, 0.01), 3, event_locate=bad)
