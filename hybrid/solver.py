@@ -1090,37 +1090,26 @@ def _illinois(g, a, b, ga, gb, xtol, crossed=True, tol=math.inf, dekker=False):
                 c = lo if c < lo else (hi if c > hi else c)
             else:
                 c = a + 0.5 * w
-            gc = g(c)
-            if gc == 0.0:
-                return c
-            if (gc > 0.0) == b_pos:
-                if side == -1:
-                    m = 1.0 - gc / gb
-                    ga *= m if m > 0.0 else 0.5
-                b, gb = c, gc
-                side = -1
-            else:
-                if side == 1:
-                    m = 1.0 - gc / ga
-                    gb *= m if m > 0.0 else 0.5
-                a, ga = c, gc
-                side = 1
-            continue
-        c = b - gb * w / (gb - ga) if gb != ga else a + 0.5 * w
-        if not (a < c < b):
-            c = a + 0.5 * w
+        else:
+            c = b - gb * w / (gb - ga) if gb != ga else a + 0.5 * w
+            if not (a < c < b):
+                c = a + 0.5 * w
         gc = g(c)
         if gc == 0.0:
             return c
+        # the end that stays a second time is scaled: by 0.5 (Illinois), or by 1 - g(c)/g(replaced
+        # end) where that is positive (Anderson-Bjorck, with dekker)
         if (gc > 0.0) == b_pos:       # c is on b's side
-            b, gb = c, gc
             if side == -1:
-                ga *= 0.5
+                m = 1.0 - gc / gb if dekker else 0.5
+                ga *= m if m > 0.0 else 0.5
+            b, gb = c, gc
             side = -1
         else:
-            a, ga = c, gc
             if side == 1:
-                gb *= 0.5
+                m = 1.0 - gc / ga if dekker else 0.5
+                gb *= m if m > 0.0 else 0.5
+            a, ga = c, gc
             side = 1
     # one last secant point inside the final bracket; unless the crossed side is required, return
     # the candidate nearest the root (a one-sided choice biases every jump by an ulp of t, which
