@@ -324,7 +324,8 @@ def solve(system, x0, t_span, j_max=10**6, *, j0=0, priority="jump", method="RK4
         sampled-data timer: 1 per event instead of 38, each jump about 1.8x faster), and about
         as many elsewhere (the bouncing ball: 21 against 22). The default stays because a
         solution's event times are part of its results: the two differ by up to two ulps of t,
-        which can decide a run balanced on a knife edge (the docking scenarios keep the default).
+        which can decide a run balanced on a knife edge (a chattering contact that ends Zeno or
+        not), so results made with the default are reproduced with it.
     zeno_jumps : int
         Length of a burst of instantaneous jumps after which a repeating state is judged
         chattering (ZENO); a burst ends ZENO regardless at ``100 * zeno_jumps``.
