@@ -65,16 +65,21 @@ def euler_baseline(loop, t_end, dt=0.01):
 THESIS_CASE = "s2_unb2_sw1_ff"
 
 
+def best_cpu(fn, repeat):
+    """``(best CPU time of fn() over repeat calls (s), the last call's result)``."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        t0 = time.process_time()
+        out = fn()
+        best = min(best, time.process_time() - t0)
+    return best, out
+
+
 def cpu_best(name=THESIS_CASE, repeat=5):
     """CPU time (s) of one solve of scenario ``name``, best of ``repeat`` (after one warm-up solve)."""
     loop = closed_loop.build(scenario.load(name))
     loop.solve()
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.process_time()
-        loop.solve()
-        best = min(best, time.process_time() - t0)
-    return best
+    return best_cpu(loop.solve, repeat)[0]
 
 
 def solver_floor(name=THESIS_CASE, repeat=5):
@@ -89,8 +94,8 @@ def solver_floor(name=THESIS_CASE, repeat=5):
     import hybrid
     cfg = scenario.load(name)
     loop = closed_loop.build(cfg)
-    sol = loop.solve()
-    case = cpu_best(name, repeat)
+    sol = loop.solve()                      # the warm-up solve of the case's timing too
+    case = best_cpu(loop.solve, repeat)[0]
     sim, T = cfg["sim"], float(sol.t_final)
     n = len(loop.state_names)
     A = -0.05 * np.eye(n) + 0.2 * (np.eye(n, k=1) - np.eye(n, k=-1))
@@ -110,11 +115,7 @@ def solver_floor(name=THESIS_CASE, repeat=5):
     us_f = min(timeit.repeat(lambda: f(x0, 0.0, 0), number=5000, repeat=5)) / 5000 * 1e6
     us_g = min(timeit.repeat(lambda: g(x0, 0.0, 0), number=5000, repeat=5)) / 5000 * 1e6
     kw = dict(rtol=sim["rtol"], atol=sim["atol"], max_step=min(float(sim["max_step"]), T / sol.nsteps))
-    best, fs = np.inf, None
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fs = hybrid.solve(H, x0, (0.0, T), 10 * sol.jump_count + 10, **kw)
-        best = min(best, time.process_time() - t0)
+    best, fs = best_cpu(lambda: hybrid.solve(H, x0, (0.0, T), 10 * sol.jump_count + 10, **kw), repeat)
     return case * 1e3, best * 1e3, (sol.nsteps, sol.jump_count), (fs.nsteps, fs.jump_count), n, us_f, us_g
 
 
@@ -254,11 +255,7 @@ def solver_levers(rep=3, name="s2_unb2_sw1_ff", ref=None):
           f"{'worst dev':>10s}  worst metric")
     base = None
     for label, kw in rows:
-        best = np.inf
-        for _ in range(rep):
-            t0 = time.process_time()
-            sol = loop.solve(**kw)
-            best = min(best, time.process_time() - t0)
+        best, sol = best_cpu(lambda: loop.solve(**kw), rep)
         base = base or best
         d = _deviations(metrics.compute(loop, sol), mr)
         sw = max(d[k][0] for k in SWITCH_KEYS if k in d)
