@@ -62,23 +62,34 @@ def _frozen(a):
     return a
 
 
-def _poly_evaluator(d):
-    """A scalar-time evaluator of one step's explicit Runge-Kutta dense output ``d`` (scipy's
-    ``RkDenseOutput``: ``y_old + h Q [x, x^2, ...]`` with ``x = (t - t_old) / h``), or None for
-    any other interpolant.
-
-    scipy builds the power vector with ``np.tile`` and ``cumprod`` on every call; this forms it
-    by the same products in floats and takes the same ``Q.dot``, so it returns the interpolant's
-    floats (tests/hybrid/test_solution.py checks) at about a third of the cost."""
+def _rk_parts(d):
+    """``(Q, t_old, h, y_old)`` of one step's explicit Runge-Kutta dense output ``d`` (scipy's
+    ``RkDenseOutput``: ``y_old + h Q [x, x^2, ...]`` with ``x = (t - t_old) / h``; ``t_old`` as a
+    float, ``h`` as scipy keeps it), or None for any other interpolant (or a scipy whose
+    interpolant keeps other attributes: then it is called as it is)."""
     Q = getattr(d, "Q", None)
     if Q is None or type(d).__name__ != "RkDenseOutput":
         return None
     try:
-        t_a, h_f, h, y_old = float(d.t_old), float(d.h), d.h, d.y_old
-    except AttributeError:           # a scipy whose interpolant keeps other attributes: call it
+        return Q, float(d.t_old), d.h, d.y_old
+    except AttributeError:
         return None
-    dot, powers, empty = Q.dot, range(Q.shape[1]), np.empty
+
+
+def _poly_evaluator(d, parts=None):
+    """A scalar-time evaluator of one step's explicit Runge-Kutta dense output ``d``, or None for
+    any other interpolant (``parts``: :func:`_rk_parts` of ``d`` where the caller has them).
+
+    scipy builds the power vector with ``np.tile`` and ``cumprod`` on every call; this forms it
+    by the same products in floats and takes the same ``Q.dot``, so it returns the interpolant's
+    floats (tests/hybrid/test_solution.py checks) at about a third of the cost."""
+    parts = _rk_parts(d) if parts is None else parts
+    if parts is None:
+        return None
+    Q, t_a, h, y_old = parts
+    h_f = float(h)
     order = Q.shape[1]
+    dot, powers, empty = Q.dot, range(order), np.empty
 
     def ev(t):
         x = (t - t_a) / h_f

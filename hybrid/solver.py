@@ -81,7 +81,7 @@ import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA, RK23, RK45, OdeSolution, OdeSolver, Radau
 from scipy.optimize import brentq, minimize_scalar
 
-from .solution import FlowSegment, HybridSolution, TerminationCause, _poly_evaluator
+from .solution import FlowSegment, HybridSolution, TerminationCause, _poly_evaluator, _rk_parts
 from .system import HybridSystem, _as_state, _real, check_functions
 
 __all__ = ["solve", "METHODS", "PRIORITIES", "Priority", "check_functions"]
@@ -161,15 +161,11 @@ def _evaluator(sol):
     interpolants (``y_old + h Q [x, x^2, ...]``) we evaluate the same
     polynomial directly. Other interpolants are called as they are.
     """
-    Q = getattr(sol, "Q", None)
-    if Q is None or type(sol).__name__ != "RkDenseOutput":
+    parts = _rk_parts(sol)
+    if parts is None:
         return sol
-    try:
-        t_old, h, y_old = sol.t_old, sol.h, sol.y_old
-    except AttributeError:           # a scipy whose interpolant keeps other attributes: call it
-        return sol
-    # the power vector in floats (the same operations as on numpy scalars, without their overhead)
-    t_a, h_f = float(t_old), float(h)
+    Q, t_a, h, y_old = parts
+    h_f = float(h)
     n, order = Q.shape
     if n * order <= 48:
         # small systems: plain floats beat numpy's per-call overhead
@@ -187,7 +183,7 @@ def _evaluator(sol):
             return np.array(out)
         return ev
 
-    return _poly_evaluator(sol) or sol
+    return _poly_evaluator(sol, parts)
 
 
 def _is_int(v):
