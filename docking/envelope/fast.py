@@ -187,6 +187,12 @@ class _Prefix(tuple):
             self._reference = _values_at(self.loop.system, self.sol, _check_indices(self.sol))
         return self._reference
 
+    def own_signals(self):
+        """``signals``: ``loop.signals(sol)`` with the prefix's own loop, made on the first call."""
+        if self.signals is None:
+            self.signals = self.loop.signals(self.sol)
+        return self.signals
+
 
 def _at_or_after(t_b):
     """A ``stop`` rule: true from time ``t_b`` on."""
@@ -324,11 +330,7 @@ def _same_but(cfg_a, cfg_b, drop):
 def _prefix_signals(hit, loop, free):
     """``loop.signals(hit.sol)``, made once per prefix when ``free``, :func:`_wind_free_prefix`'s
     answer for ``(hit.loop, loop, hit.sol)``, allows."""
-    if not free:
-        return loop.signals(hit.sol)
-    if hit.signals is None:
-        hit.signals = hit.loop.signals(hit.sol)
-    return hit.signals
+    return hit.own_signals() if free else loop.signals(hit.sol)
 
 
 def join_signals(*parts):
@@ -461,9 +463,8 @@ def _departure_signals(dep, loop):
     ``loop``'s own."""
     if not _same_plant(dep.loop, loop):
         return loop.signals(dep.sol)
-    if dep.signals is None:
-        dep.signals = dep.loop.signals(dep.sol)
-    return dep.signals if loop is dep.loop else loop.signals(dep.sol, plant_from=dep.signals)
+    S = dep.own_signals()
+    return S if loop is dep.loop else loop.signals(dep.sol, plant_from=S)
 
 
 def _branched(scenario_name, overrides, stop_when):
