@@ -223,9 +223,10 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                     _hand_over(g, recs, handle)
                 ready.extendleft(reversed(back))
             if broken:
+                back = []                           # to run again, in submission order
                 for fut, g in list(inflight.items()):
                     if fut.cancelled():
-                        ready.appendleft(g)         # not run (a shared pool shut down): no death
+                        back.append(g)              # not run (a shared pool shut down): no death
                         continue
                     try:
                         recs = fut.result(timeout=0) if fut.done() else None
@@ -243,10 +244,10 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                                 error_type="WorkerDied"))
                         else:
                             again.append((k, t))
-                    if again:
-                        # still ours (no new claim needed); alone now, so that one run that kills its
-                        # worker does not take the rest of its group with it again
-                        ready.extendleft([it] for it in reversed(again))
+                    # still ours (no new claim needed); alone now, so that one run that kills its
+                    # worker does not take the rest of its group with it again
+                    back += [[it] for it in again]
+                ready.extendleft(reversed(back))
                 inflight.clear()
         except BaseException as exc:
             if not shared:
