@@ -148,9 +148,15 @@ def _groups(items, group):
     return out
 
 
+def _has_suspect(groups, suspects):
+    return bool(suspects) and any(k in suspects for g in groups for k, _ in g)
+
+
 def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, claim=None, group=None):
     """A process pool fed a window of 2 x workers jobs; a dead worker process costs its
-    in-flight tasks one attempt each (recorded as errors after _MAX_WORKER_DEATHS).
+    in-flight tasks one attempt each (recorded as errors after _MAX_WORKER_DEATHS). Those tasks
+    then run again one at a time, each alone in the pool, so that a task that kills its worker is
+    charged for its own deaths only and the others are not lost with it again.
     With ``executor`` (see :func:`local_pool`) that pool is used and left running, until it breaks.
     ``claim(batch) -> items``: called on each batch before it is submitted; only the items it
     returns are run (the store's claims: another writer may be computing the others).
@@ -162,6 +168,9 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
     pending = deque(_groups(todo, group))
     ready = deque()                           # groups claimed by this writer, not yet submitted
     deaths = Counter()
+    # the keys in flight when a worker died: each runs alone until it ends, so that a death
+    # in flight is the one run's and its pool mates are not charged for it again
+    suspects = set()
     window = 2 * (executor._max_workers if executor is not None else workers)
     while pending or ready:
         if executor is not None:
@@ -175,6 +184,8 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
             broken = False
             while (pending or ready or inflight) and not broken:
                 while (pending or ready) and len(inflight) < window:
+                    if _has_suspect(inflight.values(), suspects):
+                        break               # a suspect runs alone
                     if not ready:           # claim a window's worth at once: one transaction, not one per run
                         batch = [pending.popleft() for _ in range(min(len(pending), window))]
                         if claim is not None:
@@ -182,6 +193,8 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                             batch = [[it for it in g if it[0] in mine] for g in batch]
                         ready.extend(g for g in batch if g)
                         continue
+                    if inflight and _has_suspect([ready[0]], suspects):
+                        break               # it waits until the pool is empty
                     g = ready.popleft()
                     try:
                         inflight[pool.submit(_execute_group, [t for _, t in g], run_fn, base)] = g
@@ -220,6 +233,7 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                         back.append(g)
                         broken = True
                         continue
+                    suspects.difference_update(k for k, _ in g)
                     _hand_over(g, recs, handle)
                 ready.extendleft(reversed(back))
             if broken:
@@ -233,11 +247,13 @@ def _run_local(todo, run_fn, base, workers, mp_context, handle, executor=None, c
                     except Exception:
                         recs = None
                     if recs is not None:
+                        suspects.difference_update(k for k, _ in g)
                         _hand_over(g, recs, handle)
                         continue
                     again = []
                     for k, t in g:
                         deaths[k] += 1
+                        suspects.add(k)
                         if deaths[k] >= _MAX_WORKER_DEATHS:
                             handle(k, t, _error_record(RuntimeError(
                                 f"a worker process died {deaths[k]} times while this run was in flight"),

@@ -1,6 +1,6 @@
 """run_tasks(group=): the points of one group run in one worker, one after the other."""
 
-from collections import defaultdict
+from collections import Counter, defaultdict
 
 import pytest
 
@@ -80,7 +80,31 @@ def test_a_run_that_kills_its_worker_costs_its_group_one_attempt_only(tmp_path, 
     calls = [ov["unberthing.method"] for ov in logged_calls(log)]
     # the killer ran 3 times (_MAX_WORKER_DEATHS); its group mates, alone after the first death, are done
     assert calls.count("UNB2") == 3
-    assert calls.count("UNB1") >= 1 and calls.count("X") >= 1
+    assert calls.count("UNB1") == 2 and calls.count("X") == 1    # X never started in the grouped job
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+@pytest.mark.parametrize("killer", ["first", "last"])
+def test_after_a_worker_death_the_runs_in_flight_run_alone_so_only_the_killer_is_charged(
+        tmp_path, monkeypatch, workers, killer):
+    # the killer first: submitted first again after each death, it took the runs queued behind it
+    # down with it until they too reached _MAX_WORKER_DEATHS (a CI failure)
+    log = tmp_path / "calls.log"
+    monkeypatch.setenv(LOG_ENV, str(log))
+    speeds = [0.4 * v for v in range(7)]                 # all below the fake's failing 3 m/s
+    if killer == "last":
+        speeds = speeds[1:] + speeds[:1]
+    tasks = [{"wind.speed": v, "fake.die": v == 0} for v in speeds]
+    db = tmp_path / "k.db"
+    summ = run_tasks(tasks, db, base="s2_unb2_sw1", run_fn=dying_run, workers=workers, progress=False,
+                     validate=False)
+    rows = {r["params"]["wind.speed"]: r for r in load_results(db, full=True)}
+    assert summ.done == len(tasks) and summ.errored == 1
+    assert rows[0.0]["error_type"] == "WorkerDied"
+    assert all(rows[v]["status"] == "ok" for v in speeds if v)
+    calls = Counter(ov["wind.speed"] for ov in logged_calls(log))
+    assert calls[0.0] == 3
+    assert all(calls[v] <= 2 for v in speeds if v), calls
 
 
 def test_the_envelope_groups_the_methods_of_one_wind_point(tmp_path, monkeypatch):
