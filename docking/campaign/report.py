@@ -266,7 +266,8 @@ def campaign_report(rows, campaign=None, *, axes=None, name=None):
             causes[f"error:{r.get('error_type')}"] += 1
         elif r["status"] == "failed":
             res = r.get("result") if isinstance(r.get("result"), dict) else {}
-            crit = res.get("failed_criterion") or str(r.get("failure") or "unknown")
+            # the criterion's name (not the words of the failure, which may carry numbers)
+            crit = r.get("failed_criterion") or res.get("failed_criterion") or str(r.get("failure") or "unknown")
             causes[re.split(r"[:(]", crit, maxsplit=1)[0].strip() or "unknown"] += 1
         if r["status"] != "error":
             for m, v in (r.get("metrics") or {}).items():

@@ -44,8 +44,12 @@ def _jsonable(x):
 # the database
 # ------------------------------------------------------------------------------------------
 _BASE_COLUMNS = ("seq", "key", "campaign", "base", "params", "status", "success", "termination",
-                 "failure", "jumps", "metrics", "result", "wall_time_s", "error_type", "error",
+                 "failure", "failed_criterion", "jumps", "metrics", "result", "wall_time_s", "error_type", "error",
                  "traceback", "run_fn", "worker", "started_at", "finished_at")
+
+#: columns added after the first schema: a database without them gets them when opened to write
+#: (NULL in its older rows), and reads give None for them
+_ADDED_COLUMNS = ("failed_criterion",)
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (name TEXT PRIMARY KEY, value TEXT);
@@ -59,7 +63,8 @@ CREATE TABLE IF NOT EXISTS runs (
     status      TEXT NOT NULL CHECK (status IN ('ok', 'failed', 'error')),
     success     INTEGER,                            -- 1/0; NULL when the run raised
     termination TEXT,
-    failure     TEXT,                               -- failed criterion or numerical cause
+    failure     TEXT,                               -- why it failed, in words (criterion or numerics)
+    failed_criterion TEXT,                          -- the judged criterion that failed (a name)
     jumps       INTEGER,
     metrics     TEXT,                               -- JSON {name: float|null}
     result      TEXT,                               -- JSON of the whole returned dict
@@ -179,6 +184,10 @@ def _connect(db, create=True, timeout=60.0):
             if create:
                 for stmt in _SCHEMA_STATEMENTS:
                     con.execute(stmt)
+                have = {r[1] for r in con.execute("PRAGMA table_info(runs)")}
+                for c in _ADDED_COLUMNS:            # a database made before the column was
+                    if c not in have:
+                        con.execute(f"ALTER TABLE runs ADD COLUMN {c} TEXT")
                 row = con.execute("SELECT value FROM meta WHERE name = 'schema_version'").fetchone()
                 if row is None:
                     con.execute("INSERT INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
@@ -303,6 +312,7 @@ class _Store:
                "params": json.dumps(_jsonable(params), sort_keys=True),
                "status": rec["status"], "success": None if success is None else int(bool(success)),
                "termination": _str_or_none(res.get("termination")), "failure": _str_or_none(res.get("failure")),
+               "failed_criterion": _str_or_none(res.get("failed_criterion")),
                "jumps": res.get("jumps") if isinstance(res.get("jumps"), int) else None,
                "metrics": json.dumps(metrics, sort_keys=True) if rec["status"] != "error" else None,
                "result": json.dumps(res) if rec["status"] != "error" else None,
@@ -367,13 +377,14 @@ def load_results(db, *, keys=None, status=None, flat=False, full=False):
         Also the whole dict the run function returned (``result``: modes, config, ...).
 
     Each row has ``key, campaign, base, params, status, success (bool|None), termination,
-    failure, jumps, metrics, wall_time_s, error_type, error, traceback, run_fn, worker,
+    failure, failed_criterion, jumps, metrics, wall_time_s, error_type, error, traceback, run_fn, worker,
     started_at, finished_at``.
     """
     con = _connect(db, create=False)
     try:
         con.row_factory = sqlite3.Row
-        cols = [c for c in _BASE_COLUMNS if c != "seq" and (full or c != "result")]
+        have = {r[1] for r in con.execute("PRAGMA table_info(runs)")}
+        cols = [c for c in _BASE_COLUMNS if c != "seq" and (full or c != "result") and c in have]
         sel = ", ".join(cols)
         where, args = [], []
         if status is not None:
@@ -385,6 +396,8 @@ def load_results(db, *, keys=None, status=None, flat=False, full=False):
     finally:
         con.close()
     for r in rows:
+        for c in _ADDED_COLUMNS:                # read from a database made before the column was
+            r.setdefault(c, None)
         r["params"] = json.loads(r["params"])
         r["metrics"] = json.loads(r["metrics"]) if r["metrics"] is not None else {}
         r["success"] = None if r["success"] is None else bool(r["success"])

@@ -403,6 +403,44 @@ def test_report_success_map_and_metric_table(tmp_path):
     assert (tmp_path / "r.png").stat().st_size > 10_000 and fig is not None
 
 
+def _aborting_run(scenario, overrides):
+    """fake_run, but its failures are reported as the thesis controller's aborts: the words
+    carry the abort time, the criterion is ``aborted``."""
+    res = fake_run(scenario, overrides)
+    if not res["success"]:
+        res.update(failure=f"unberthing aborted at t = {200 + overrides['wind.speed']:.1f} s",
+                   failed_criterion="aborted")
+    return res
+
+
+def test_report_counts_failures_by_the_criterion_not_by_the_words(tmp_path):
+    c = Campaign(BASE, axes=[Axis.grid("wind.speed", [1.0, 3.0, 4.0, 5.0])], name="ab")
+    run_campaign(c, tmp_path / "a.db", run_fn=_aborting_run, workers=0, progress=False)
+    rows = load_results(tmp_path / "a.db")
+    assert [r["failed_criterion"] for r in rows] == [None, "aborted", "aborted", "aborted"]
+    assert len({r["failure"] for r in rows if r["failure"]}) == 3           # three different texts
+    for rep in (campaign_report(rows, c), campaign_report(tmp_path / "a.db", c)):
+        assert dict(rep.causes) == {"aborted": 3}
+        assert "failed by: aborted 3" in rep.to_text()
+
+
+def test_a_database_made_before_failed_criterion_gets_the_column_when_written(tmp_path):
+    db = tmp_path / "old.db"
+    c = Campaign(BASE, axes=[Axis.grid("wind.speed", [1.0, 4.0])], name="old")
+    run_campaign(c, db, run_fn=_aborting_run, workers=0, progress=False)
+    con = sqlite3.connect(db)                           # as the schema was before the column
+    con.execute("ALTER TABLE runs DROP COLUMN failed_criterion")
+    con.commit()
+    con.close()
+    rows = load_results(db)                             # a read does not change the file
+    assert [r["failed_criterion"] for r in rows] == [None, None]
+    assert dict(campaign_report(rows, c).causes) == {"unberthing aborted at t = 204.0 s": 1}
+    c2 = Campaign(BASE, axes=[Axis.grid("wind.speed", [1.0, 4.0, 5.0])], name="old")
+    run_campaign(c2, db, run_fn=_aborting_run, workers=0, progress=False)
+    rows = load_results(db)
+    assert [r["failed_criterion"] for r in rows] == [None, None, "aborted"]
+
+
 def test_report_bins_a_sampled_axis(tmp_path):
     c = Campaign(BASE, axes=[Axis.uniform("wind.speed", 0.0, 6.0, n=60, seed=3)])
     run_campaign(c, tmp_path / "u.db", run_fn=fake_run, workers=0, progress=False)
