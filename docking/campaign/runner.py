@@ -127,16 +127,7 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
         After cancelling what has not started; every finished run is in ``db``.
     """
     t_start = time.perf_counter()
-    if scheduler is not None and dask_local is not None:
-        raise ConfigError("scheduler", "give scheduler or dask_local, not both")
-    if dask_local is not None and (isinstance(dask_local, bool) or not isinstance(dask_local, int) or dask_local < 1):
-        raise ConfigError("dask_local", f"must be a number of workers >= 1, got {dask_local!r}")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
-        raise ConfigError("workers", f"must be an integer >= 0, got {workers!r}")
-    if isinstance(scheduler, str) or (scheduler is not None and not hasattr(scheduler, "map")):
-        check_scheduler_address(scheduler)
-    if scheduler is not None or dask_local is not None:
-        _distributed()                                     # ConfigError now if Dask is not installed
+    check_executor(workers, scheduler, dask_local)
     default_fn = run_fn is None
     if default_fn:
         try:
@@ -249,6 +240,22 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
                            succeeded=counts["ok"], failed=counts["failed"], errored=counts["error"],
                            duplicates=len(tasks) - len(points), wall_time_s=time.perf_counter() - t_start,
                            keys=keys, claimed_elsewhere=len(elsewhere))
+
+
+def check_executor(workers=None, scheduler=None, dask_local=None):
+    """Refuse (ConfigError naming the argument) executor arguments :func:`run_tasks` cannot use:
+    both a scheduler and ``dask_local``, ``dask_local`` < 1, ``workers`` < 0, a malformed
+    scheduler address, Dask not installed where it is asked for."""
+    if scheduler is not None and dask_local is not None:
+        raise ConfigError("scheduler", "give scheduler or dask_local, not both")
+    if dask_local is not None and (isinstance(dask_local, bool) or not isinstance(dask_local, int) or dask_local < 1):
+        raise ConfigError("dask_local", f"must be a number of workers >= 1, got {dask_local!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
+        raise ConfigError("workers", f"must be an integer >= 0, got {workers!r}")
+    if isinstance(scheduler, str) or (scheduler is not None and not hasattr(scheduler, "map")):
+        check_scheduler_address(scheduler)
+    if scheduler is not None or dask_local is not None:
+        _distributed()                                     # ConfigError now if Dask is not installed
 
 
 def run_campaign(campaign, db, **kwargs):

@@ -136,6 +136,9 @@ def parse_methods(specs):
     return out
 
 
+_MAX_DIRECTIONS = 100_000
+
+
 def parse_directions(text):
     """Directions in degrees -> list of floats.
 
@@ -149,21 +152,26 @@ def parse_directions(text):
             if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.number)):
                 raise ConfigError("directions", f"must be numbers (degrees), got {v!r:.60}")
             vals.append(float(v))
-            if len(vals) > 100_000:
-                raise ConfigError("directions", "more than 100000 directions")
+            if len(vals) > _MAX_DIRECTIONS:
+                raise ConfigError("directions", f"more than {_MAX_DIRECTIONS} directions")
     else:
         s = str(text).strip()
         try:
             if ":" in s:
                 parts = [float(p) for p in s.split(":")]
-                if len(parts) != 3 or parts[2] <= 0 or parts[1] <= parts[0]:
+                if len(parts) != 3 or not parts[2] > 0 or not parts[1] > parts[0]:
                     raise ValueError
-                vals = list(np.arange(parts[0], parts[1] - 1e-9, parts[2]))
+                if not all(math.isfinite(p) for p in parts):
+                    raise ValueError
+                vals = None if (parts[1] - parts[0]) / parts[2] > _MAX_DIRECTIONS else \
+                    list(np.arange(parts[0], parts[1] - 1e-9, parts[2]))     # counted before made
             else:
                 vals = [float(p) for p in s.split(",") if p.strip()]
         except ValueError:
             raise ConfigError("directions", f"must be START:STOP:STEP (stop excluded) or a comma list of "
                                             f"degrees, got {text!r}") from None
+    if vals is None:
+        raise ConfigError("directions", f"{s!r} gives more than {_MAX_DIRECTIONS} directions")
     if not vals:
         raise ConfigError("directions", "needs at least one direction")
     for v in vals:

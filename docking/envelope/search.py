@@ -224,11 +224,28 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
     if bound > max_runs:
         raise ConfigError("max_runs", f"the envelope may need up to {bound:,} runs, more than the limit "
                                       f"{max_runs:,}; give max_runs={bound} (--max-runs {bound}) to run it anyway")
+    from ..campaign.runner import check_executor
+    check_executor(workers, scheduler, dask_local)
     defaults, forced = operation_overrides(op, base)
     fixed = dict(fixed or {})
+    swept = ("wind.speed", "wind.direction_from") + (("wind.seed", "wind.spectrum") if seeds is not None else ())
+    for where, ov in [("fixed", fixed)] + [(f"methods[{m.label}]", m.overrides) for m in meths]:
+        for k in swept:
+            if k in ov:
+                raise ConfigError(f"{where}.{k}", "is set by the envelope for each run from its "
+                                                  "speeds, directions (and seeds); give those instead")
     from ..scenario import load
     if validate is None:
         validate = run_fn is None
+    if validate:
+        # the base and the fixed keys once, at the top of the speed range (a speed the scenario
+        # refuses, e.g. above its vessel's scale limit, is refused here, not run as a failure)
+        try:
+            load(base, {**defaults, **fixed, **forced, "wind.speed": _speed(hi)})
+        except ConfigError as exc:
+            if exc.field == "wind.speed":
+                raise ConfigError("speeds", f"the top of the range, {hi:g} m/s: {exc.problem}") from None
+            raise
     per_method = {}
     for m in meths:
         ov = {**defaults, **fixed, **m.overrides, **forced}

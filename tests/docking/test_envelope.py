@@ -6,7 +6,7 @@ import math
 import pytest
 
 from docking import cli
-from docking.envelope import (OPERATIONS, _op_verdict, envelope, parse_method, parse_methods,
+from docking.envelope import (OPERATIONS, _op_verdict, envelope, parse_directions, parse_method, parse_methods,
                               quasi_static)
 from docking.errors import ConfigError
 from docking.wind import CS3_WINDAGE, RHO_AIR
@@ -212,6 +212,38 @@ def test_bad_arguments(tmp_path):
         envelope(BASE, [0], "UNB1:0.5", fixed={"wind.sped": 1}, **kw)
     with pytest.raises(ConfigError, match="directions"):
         envelope(BASE, "0:360", "UNB1:0.5", **kw)
+
+
+def test_refused_before_any_run(tmp_path):
+    kw = dict(db=tmp_path / "e.db", workers=0, run_fn=fake_run, quasi=False, validate=True)
+    # a fixed or a method's own key that the envelope sweeps would be overwritten in every run
+    for fixed, method, field in [({"wind.speed": 3.0}, "UNB1:0.5", "fixed.wind.speed"),
+                                 ({}, "UNB1:0.5:wind.direction_from=0", "methods[UNB1:0.5:wind.direction_from=0]"
+                                                                         ".wind.direction_from")]:
+        with pytest.raises(ConfigError) as e:
+            envelope(BASE, [0], method, fixed=fixed, **kw)
+        assert e.value.field == field
+    with pytest.raises(ConfigError) as e:
+        envelope(BASE, [0], "UNB1:0.5", fixed={"wind.seed": 3}, seeds=2, **kw)
+    assert e.value.field == "fixed.wind.seed"
+    # a speed the scenario refuses (above the 1:30 vessel's 10.95 m/s), not run as a failure
+    with pytest.raises(ConfigError) as e:
+        envelope(BASE, [0], "UNB1:0.5", speeds=(0, 100), **kw)
+    assert e.value.field == "speeds" and "10.95" in str(e.value)
+    # a bad fixed key is the fixed key's, not the first method's
+    with pytest.raises(ConfigError) as e:
+        envelope(BASE, [0], "UNB1:0.5", fixed={"wind.sped": 1}, **kw)
+    assert e.value.field == "wind.sped"
+    with pytest.raises(ConfigError) as e:
+        envelope(BASE, [0], "UNB1:0.5", dask_local=0, **kw)
+    assert e.value.field == "dask_local"
+    with pytest.raises(ConfigError) as e:
+        envelope(BASE, [0], "UNB1:0.5", workers=-1, db=tmp_path / "e.db", run_fn=fake_run, quasi=False)
+    assert e.value.field == "workers"
+    # a step that would make 1e9 directions is refused before they are made (not out of memory)
+    for d in ("0:1:1e-9", "0:360:1e-5"):
+        with pytest.raises(ConfigError, match="more than 100000 directions"):
+            parse_directions(d)
 
 
 def test_cli_writes_png_csv_md(tmp_path, capsys):
