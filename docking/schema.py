@@ -179,7 +179,8 @@ KEYS = (
        "towards the wall's far end (a single or endless wall: along (-sin beta, cos beta)); none: one every "
        "quay.fender_spacing", "PIANC 2002 (WG33) 4.4: discrete fenders along the berth", lo=-1e5, hi=1e5,
        reason=_DIST_REASON, dim=1, n=64, optional=True),
-    _k("quay.fender_spacing", "float", None, "m", "hull: fender pitch when quay.fenders is none; none: 0.15 L_oa",
+    _k("quay.fender_spacing", "float", None, "m", "hull: fender pitch when quay.fenders is none; none: 0.15 L_oa; "
+       "at least L_oa / 64 (at most 64 fenders along the hull, as quay.fenders)",
        "PIANC 2002 (WG33) 4.4 rule of thumb: fender pitch <= 0.15 L_oa (verify)", lo=0.0, hi=1e5,
        lo_open=True, reason=_DIST_REASON, dim=1, optional=True),
     _k("quay.fender_projection", "float", None, "m", "hull: distance from the fender faces (the wall line) back "

@@ -71,6 +71,10 @@ __all__ = ["HullContact", "HULL", "hull_contact_points"]
 QUAY_STIFFNESS_FACTOR = 100.0
 #: Default fender pitch as a fraction of L_oa (PIANC 2002 WG33 4.4 rule of thumb, verify).
 FENDER_PITCH = 0.15
+#: The most fenders along the hull's length that ``quay.fender_spacing`` may give (L_oa / spacing):
+#: the bound ``quay.fenders`` has (64 positions). Assumed: a pitch below L_oa / 64 is no longer a
+#: discrete fender (PIANC 2002's pitch is 0.15 L_oa, 7 fenders); every contact evaluation visits them.
+MAX_FENDERS_ALONG_HULL = 64
 #: Poses per wall kept by the contact-point memo (:meth:`HullContact._contacts`): the hybrid
 #: solver's default ``event_scan`` (4 guard samples inside a step), the step's end and one more.
 MEMO_POSES = 6
@@ -127,6 +131,12 @@ class HullContact(ContactModel):
         pitch = options.get("fender_spacing")
         quay.fender_spacing = check_positive("quay.fender_spacing",
                                              FENDER_PITCH * vessel.L_oa if pitch is None else pitch, "m")
+        if vessel.L_oa / quay.fender_spacing > MAX_FENDERS_ALONG_HULL:
+            # each contact evaluation visits the fenders along the hull: bound them, as quay.fenders is
+            raise ConfigError("quay.fender_spacing", f"must be >= {vessel.L_oa / MAX_FENDERS_ALONG_HULL:.4g} m "
+                                                     f"(at most {MAX_FENDERS_ALONG_HULL} fenders along the "
+                                                     f"{vessel.L_oa:g} m hull, as quay.fenders lists at most 64), "
+                                                     f"got {quay.fender_spacing:g}")
         pts = outline(vessel)[:-1]
         quay._hull_pts = tuple((float(x), float(y)) for x, y in pts)
         walls = quay.walls

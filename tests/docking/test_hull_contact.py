@@ -131,6 +131,12 @@ def test_bad_hull_options_are_refused_by_name():
         Q.Quay([Q.Wall((3.0, 5.0), 0.0, extent=(-1, 1))], "hull", CS3, TH, fenders=[5.0])
     with pytest.raises(ConfigError, match="extent"):
         Q.Wall((3.0, 5.0), 0.0, extent=(1.0, -1.0))
+    # a pitch giving more than 64 fenders along the hull (1e-9 m: 2e9 fenders per contact
+    # evaluation, out of memory) is refused; 64 exactly is not
+    from docking.contact.hull import MAX_FENDERS_ALONG_HULL
+    with pytest.raises(ConfigError, match="quay.fender_spacing: must be >= 0.0355"):
+        Q.Quay([Q.Wall((3.0, 5.0), 0.0)], "hull", CS3, TH, fender_spacing=1e-9)
+    Q.Quay([Q.Wall((3.0, 5.0), 0.0)], "hull", CS3, TH, fender_spacing=CS3.L_oa / MAX_FENDERS_ALONG_HULL)
 
 
 def _rot(theta, n, e):
