@@ -92,7 +92,7 @@ from .errors import ConfigError
 from .guidance import LOSGuidance, Route
 from .api import _jsonable
 from .layout import PLANT_OUTPUT
-from .quay import Wall
+from .quay import Wall, _check_distinct
 from .reference import ReferenceParams, reference_rhs, settled_state
 from .transit import TransitController, TransitParams
 
@@ -167,6 +167,13 @@ class FerryPlan:
         deg = math.radians
         walls = tuple(tuple(Wall(point=tuple(f[f"quay_{q}"]), beta=deg(b)) for b in f[f"beta_{q}"])
                       for q in ("a", "b"))
+        for field, ws in (("ferry.beta_a", walls[0]), ("ferry.beta_b", walls[1]),
+                          ("ferry.quay_b", walls[0] + walls[1])):      # the plant takes both quays' walls
+            try:
+                _check_distinct(ws)
+            except ConfigError as exc:
+                raise ConfigError(field, exc.problem + ("" if field != "ferry.quay_b" else
+                                                        " (a wall of quay B is one of quay A's)")) from None
         berths = tuple((f[f"berth_{q}"][0], f[f"berth_{q}"][1], deg(f[f"berth_{q}"][2])) for q in ("a", "b"))
         route = Route(f["waypoints"])
         n_trips = f["round_trips"]

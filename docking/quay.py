@@ -271,6 +271,26 @@ class ContactOutput:
     stored: float        # fender spring energy [J] (0 for step and rigid)
 
 
+def _check_distinct(walls):
+    """Refuse two walls on one line whose extents overlap: one wall given twice, whose two
+    constraints are one (their contact equations would be singular)."""
+    for i, a in enumerate(walls):
+        for j in range(i + 1, len(walls)):
+            b = walls[j]
+            if abs(math.remainder(a.beta - b.beta, 2.0 * math.pi)) > 1e-9:
+                continue
+            c, s = math.cos(a.beta), math.sin(a.beta)
+            dn, de = b.point[0] - a.point[0], b.point[1] - a.point[1]
+            scale = 1.0 + math.hypot(*a.point) + math.hypot(*b.point)
+            if abs(dn * c + de * s) > 1e-9 * scale:
+                continue                                   # parallel, not on one line
+            shift = -dn * s + de * c                       # b's along-wall origin in a's coordinates
+            lo, hi = max(a.extent[0], b.extent[0] + shift), min(a.extent[1], b.extent[1] + shift)
+            if lo < hi:
+                raise ConfigError("quay.walls", f"walls {i} and {j} are one wall (the same line, "
+                                                f"{math.degrees(a.beta):g} deg, overlapping): give each wall once")
+
+
 class Quay:
     """Walls plus a contact model; pure functions of (eta, nu, z, tau_ext).
 
@@ -337,6 +357,7 @@ class Quay:
         for i, w in enumerate(walls):
             if not isinstance(w, Wall):
                 raise ConfigError(f"quay.walls[{i}]", f"must be a Wall, got {w!r}")
+        _check_distinct(walls)
         self.walls = walls
         from .contact import ContactModel
         #: the contact-model strategy object (docking.contact); ``model`` is its name

@@ -671,6 +671,12 @@ def check_config(cfg):
     if q.get("length") is not None and len(q["length"]) not in (1, len(betas)):
         raise ConfigError("quay.length", f"must be one length or one per wall ({len(betas)} walls in quay.beta), "
                                          f"got {show_value(q['length'])}")
+    turns = [round(b % 360.0, 9) % 360.0 for b in betas]
+    for i, t in enumerate(turns):
+        if t in turns[:i]:
+            raise ConfigError("quay.beta", f"walls {turns.index(t)} and {i} are one wall (the same angle "
+                                           f"through quay.position, mod 360 deg): give each wall once, "
+                                           f"got {show_value(betas)}")
     if not _free_directions(betas):
         raise ConfigError("quay.beta", f"the walls through quay.position enclose no water (every direction "
                                        f"leads into a wall); wall angles must lie within less than 180 deg of "

@@ -42,6 +42,13 @@ def test_ferry_keys_are_declared_once_in_the_schema():
     cfg = scenario.load("ferry_shuttle", {"ferry.waypoints": [[3, 7], [30, 11]]})
     with pytest.raises(ConfigError, match=r"ferry.waypoints\[1\].*infinite"):
         ferry.FerryPlan.from_config(cfg)
+    # a wall given twice (its contact equations were singular: LinAlgError as an internal error)
+    with pytest.raises(ConfigError, match="ferry.beta_a: walls 0 and 1 are one wall"):
+        ferry.FerryPlan.from_config(scenario.load("ferry_shuttle", {"ferry.beta_a": [0, 0]}))
+    same = {"ferry.round_trips": 1, "ferry.quay_a": [60, -10], "ferry.berth_a": [60, -10, 270],
+            "ferry.beta_a": [0, 270]}
+    with pytest.raises(ConfigError, match="ferry.quay_b: walls 0 and 2 are one wall.*one of quay A's"):
+        ferry.FerryPlan.from_config(scenario.load("ferry_shuttle", same))
     # one declaration: the ferry's key table is the schema's [ferry] table, each with unit and source
     assert ferry.FERRY_KEYS == tuple(k for k in schema.KEYS if k.table == "ferry") and len(ferry.FERRY_KEYS) == 22
     for k in ferry.FERRY_KEYS:

@@ -403,3 +403,12 @@ def test_step_slow_arrival_slides_without_the_effective_mass(monkeypatch):
     assert z_p[0] == 2.0 and nu_p[0] == 0.0 and not used
     nu_p, z_p = q.jump(eta, (2.0 * q.slide_speed, 0.0, 0.0), z, tau)
     assert used
+
+
+def test_a_wall_given_twice_is_refused_and_parallel_or_disjoint_walls_are_not():
+    with pytest.raises(ConfigError, match="quay.walls: walls 0 and 1 are one wall"):
+        Q.Quay([Q.Wall((3.0, 5.0), 0.0), Q.Wall((3.0, 9.0), 2.0 * math.pi)], "step", CS3, TH)
+    with pytest.raises(ConfigError, match="walls 0 and 1 are one wall"):     # overlapping segments
+        Q.Quay([Q.Wall((3.0, 5.0), 0.0, extent=(-2, 2)), Q.Wall((3.0, 6.0), 0.0, extent=(0, 3))], "hull", CS3, TH)
+    Q.Quay([Q.Wall((3.0, 5.0), 0.0), Q.Wall((8.0, 5.0), 0.0)], "step", CS3, TH)       # parallel lines
+    Q.Quay([Q.Wall((3.0, 5.0), 0.0, extent=(-2, 0)), Q.Wall((3.0, 5.0), 0.0, extent=(1, 3))], "hull", CS3, TH)

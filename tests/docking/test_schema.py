@@ -107,6 +107,8 @@ def test_keys_lists_a_table_and_refuses_an_unknown_one(capsys):
     ({"start.pose": [4, 0, 0]}, "start.pose", "1 m past the wall quay.beta[0] = 0 deg"),
     ({"quay.beta": [0, 180]}, "quay.beta", "enclose no water"),
     ({"quay.beta": [0, 120, 240]}, "quay.beta", "enclose no water"),
+    ({"quay.beta": [0, 0]}, "quay.beta", "walls 0 and 1 are one wall"),
+    ({"quay.beta": [90, 360, -270]}, "quay.beta", "walls 0 and 2 are one wall"),
     ({"vessel.preset": "psv"}, "vessel.preset", "write them at the psv's size"),
     ({"scale": 0.001}, "scale", "must be in [0.03, 30] (for vessel.preset cs3"),
     ({"wind.speed": 11.0}, "wind.speed", "must be in [0, 10.95] m/s"),
