@@ -58,6 +58,7 @@ outside controller.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 from typing import Callable, Mapping, Optional
 
 import numpy as np
@@ -132,11 +133,11 @@ class Controller:
             out, x0 = out
         who = f"controller {self.name or getattr(self.factory, '__name__', '?')!r}"
         if not isinstance(out, HybridSubsystem):
-            raise TypeError(f"{who}: the factory must return a hybrid.composite.HybridSubsystem "
-                            f"(or (subsystem, x0)), got {type(out).__name__}")
+            raise ConfigError("control.controller", f"{who}: the factory must return a "
+                              f"hybrid.composite.HybridSubsystem (or (subsystem, x0)), got {type(out).__name__}")
         if out.output_dim != 3:
-            raise ValueError(f"{who}: the output must be the commanded force (X_c, Y_c, N_c), 3 values; "
-                             f"got {out.output_dim}")
+            raise ConfigError("control.controller", f"{who}: the output must be the commanded force "
+                              f"(X_c, Y_c, N_c), 3 values; got {out.output_dim}")
         if out.name == plant.name:
             raise ValueError(f"{who}: the subsystem may not be named {plant.name!r} (the plant's name)")
         if self.mode_state is not None and self.mode_state not in out.state_names:
@@ -154,6 +155,28 @@ class Controller:
 def _label(factory):
     mod, qual = getattr(factory, "__module__", None), getattr(factory, "__qualname__", None)
     return f"{mod}:{qual}" if mod and qual else repr(factory)
+
+
+def _check_factory(obj, ref):
+    """ConfigError naming ``control.controller`` if what ``ref`` names cannot be a factory
+    ``(config, plant) -> HybridSubsystem``: not callable, a class that is not a HybridSubsystem,
+    or a function that does not take two positional arguments."""
+    why = None
+    if not callable(obj):
+        why = f"a {type(obj).__name__}, not callable"
+    elif isinstance(obj, type):
+        if not issubclass(obj, HybridSubsystem):
+            why = f"the class {obj.__name__}, not a HybridSubsystem"
+    else:
+        try:
+            inspect.signature(obj).bind(None, None)
+        except TypeError:
+            why = f"a callable that does not take (config, plant): {obj.__name__}{inspect.signature(obj)}"
+        except ValueError:                               # no signature to read (some builtins): try it
+            pass
+    if why is not None:
+        raise ConfigError("control.controller", f"{ref!r} is {why}; a controller is a docking.Controller "
+                                                f"or a factory (config, plant) -> HybridSubsystem")
 
 
 def _as_controller(obj, name=""):
@@ -220,7 +243,10 @@ def get_controller(name_or_factory):
     x = name_or_factory
     if isinstance(x, str):
         if is_reference(x):
-            return _as_controller(_registry.import_reference(x, "control.controller"), x)
+            obj = _registry.import_reference(x, "control.controller")
+            if not isinstance(obj, Controller):
+                _check_factory(obj, x)
+            return _as_controller(obj, x)
         if x not in _registry.CONTROLLERS:
             raise ConfigError("control.controller", f"must be one of {', '.join(controller_names())} or a "
                               f"'package.module:attribute' reference, got {x!r}")

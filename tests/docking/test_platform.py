@@ -95,6 +95,14 @@ def test_bad_controllers_fail_with_a_message_naming_what_to_do():
         docking.run("s1_unb1_reset05", controller=two_outputs)
     with pytest.raises(ValueError, match="phases name modes"):
         docking.Controller(wrong_input, modes=("a",), phases={"berthed": "b"})
+    # a reference to something that is no factory is refused naming the key, before it is called
+    for ref, why in [("builtins:len", r"does not take \(config, plant\): len\(obj, /\)"),
+                     ("os:system", "does not take"), ("builtins:dict", "the class dict, not a HybridSubsystem"),
+                     ("docking.api:__doc__", "a str, not callable")]:
+        with pytest.raises(ConfigError, match=f"control.controller: '{ref}' is .*{why}"):
+            docking.run("s1_unb1_reset05", controller=ref)
+    with pytest.raises(ConfigError, match="control.controller: .*must return a hybrid.composite.HybridSubsystem"):
+        docking.run("s1_unb1_reset05", controller=lambda config, plant: None)
 
 
 # -- make_plant ----------------------------------------------------------------------------------
