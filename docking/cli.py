@@ -24,6 +24,7 @@ import argparse
 import json
 import os
 import sys
+import tempfile
 import warnings
 
 from .errors import ConfigError
@@ -138,6 +139,14 @@ def _check_output(flag, path, allowed):
                                     f"not a folder")
         if parent and not os.access(parent, os.W_OK):
             raise ConfigError(flag, f"cannot write {_one_line(path, 80)}: {_one_line(parent, 80)} is not writable")
+        if parent:
+            # access() says yes to root everywhere (/proc too): make a file there to be sure
+            try:
+                with tempfile.TemporaryFile(dir=parent):
+                    pass
+            except OSError as exc:
+                raise ConfigError(flag, f"cannot write {_one_line(path, 80)}: no file can be made in "
+                                        f"{_one_line(parent, 80)} ({exc.strerror or type(exc).__name__})") from None
     except ConfigError:
         raise
     except (OSError, ValueError) as exc:
@@ -259,7 +268,9 @@ def cmd_reproduce(args):
         try:
             rep = reproduce(out, docs=docs, figures=not args.no_figures)
         except OSError as exc:
-            raise ConfigError("--out", f"cannot write into {_one_line(out, 80)}: {exc.strerror or exc}") from None
+            flag, where = ("--docs", docs) if docs is not None and exc.filename is not None and \
+                os.path.abspath(str(exc.filename)) == os.path.abspath(docs) else ("--out", out)
+            raise ConfigError(flag, f"cannot write {_one_line(str(where), 80)}: {exc.strerror or exc}") from None
     print(f"{rep.agree} of {rep.total} claims agree (without fitting; {rep.fitted} fitted, {rep.partial} partial)")
     for line in rep.disagree:
         print(f"  {line}")
@@ -299,6 +310,13 @@ def cmd_campaign(args):
         axes = None
         if args.axes is not None:
             axes = [a.strip() for a in args.axes.split(",") if a.strip()]
+            known = [a.key for a in camp.axes] + [k for k in camp.fixed if k not in {a.key for a in camp.axes}]
+            if not 1 <= len(axes) <= 2 or len(set(axes)) != len(axes):
+                raise ConfigError("--axes", f"give one or two different keys for the success map, got {args.axes!r}")
+            for k in axes:                               # before the runs, not after them
+                if k not in known:
+                    raise ConfigError("--axes", f"{k!r} is not a key of this campaign; its axes: "
+                                                f"{', '.join(a.key for a in camp.axes) or '(none)'}")
         summary = run_campaign(camp, db, workers=args.workers, scheduler=args.scheduler,
                                dask_local=args.dask_local, progress=not args.no_progress,
                                retry_errors=args.retry_errors)
@@ -312,7 +330,10 @@ def cmd_campaign(args):
         if len(failed) > 10:
             print(f"  ... and {len(failed) - 10} more (docking.campaign.load_results({db!r}))")
         if args.plot is not None:
-            rep.plot(args.plot)
+            try:
+                rep.plot(args.plot)
+            except OSError as exc:
+                raise ConfigError("--plot", f"cannot write {_one_line(args.plot, 80)}: {exc.strerror or exc}") from None
             print(f"figure: {args.plot}")
         return 0
     except ConfigError as exc:

@@ -208,6 +208,7 @@ class CampaignReport:
             lines += [f"{m[:28]:28s} {n:5d} {a:>10s} {b:>10s} {c:>10s}" for m, n, a, b, c in rows]
         fig.text(0.60, 0.88, "\n".join(lines), fontsize=8, family="monospace", va="top")
         if path is not None:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)   # as docking.plots does
             fig.savefig(path, dpi=110)
             plt.close(fig)
         return fig

@@ -304,6 +304,7 @@ def plot_envelope(result, path=None, *, title=None, rmax=None, units=None):
                      f"directions (tol {result.tol:g}); worst direction {wa:.2f} vs {wf:.2f} m/s (scenario scale)")
     fig.text(0.01, 0.01, "\n".join(notes), fontsize=8)
     if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)   # as docking.plots does
         fig.savefig(path, dpi=110)
         plt.close(fig)
     return fig

@@ -457,9 +457,16 @@ def test_cli_campaign_prints_the_report_and_plots(tmp_path, capsys, fake_cli):
     assert rc == 0, err
     assert "success map" in out and "wind.speed" in out and "berthing_time" in out
     assert png.stat().st_size > 10_000
-    for bad in ("", "x.xyz", str(f) + "/x.png"):
-        rc, out, err = fake_cli(["campaign", str(f), "--workers", "0", "--no-progress", "--plot", bad], capsys)
+    for bad in ("", "x.xyz", str(f) + "/x.png") + (("/proc/x.png",) if os.path.isdir("/proc/self") else ()):
+        rc, out, err = fake_cli(["campaign", str(f), "--workers", "0", "--no-progress", "--plot", bad,
+                                 "--db", str(tmp_path / "bad.db")], capsys)
         assert_refused(rc, err, "--plot")
+    # refused before any run (access() lets root write into /proc; a key not in the campaign)
+    for bad in (["--axes", "wind.nothing"], ["--axes", "wind.speed,wind.speed"]):
+        rc, out, err = fake_cli(["campaign", str(f), "--workers", "0", "--no-progress", "--db",
+                                 str(tmp_path / "bad.db")] + bad, capsys)
+        assert_refused(rc, err, "--axes")
+    assert not (tmp_path / "bad.db").exists()
 
 
 def test_to_pandas_names_the_extra(tmp_path):

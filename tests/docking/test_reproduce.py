@@ -1,3 +1,4 @@
+import os
 import re
 
 from docking.reproduce import CLAIMS, reproduce
@@ -50,3 +51,9 @@ def test_cli_reproduce_prints_the_tally(tmp_path, capsys, monkeypatch):
     assert out[-1] == "wrote o/reproduction.md" and not (tmp_path / "docs").exists()
     assert main(["reproduce", "--out", "o", "--update-docs", "--docs", "d/r.md"]) == 0
     assert (tmp_path / "d" / "r.md").is_file()
+    if os.path.isdir("/proc/self"):
+        # refused up front and named: no file can be made in /proc (root's access() says yes)
+        capsys.readouterr()
+        assert main(["reproduce", "--out", "o", "--update-docs", "--docs", "/proc/r.md"]) == 2
+        err = capsys.readouterr().err
+        assert "--docs: cannot write /proc/r.md" in err and "--out" not in err
