@@ -313,7 +313,17 @@ def thesis_docking_controller(config, plant):
                                           bias=tuple(u["feedforward_bias"])),
         adaptive_reset=u["adaptive_reset"], tau_max=tau_max, bias_clock=b["bias_clock"], hold=b["hold"],
         keep_compensation=u["keep_compensation"], reset_from=u["reset_from"], abort=abort,
-        env_load=current_load_estimate(plant.model))
+        env_load=current_load_estimate(plant.model), hull=_contact_outline(plant.model))
+
+
+def _contact_outline(plant):
+    """The body-frame hull outline the quay acts on (``quay.model = "hull"``), or None (the contact
+    is at the reference point, thesis 5.1.4): the supervisor then measures its distances from it."""
+    quay = getattr(plant, "quay", None)
+    if getattr(quay, "model", None) != "hull":
+        return None
+    from .vessel import outline
+    return [tuple(p) for p in outline(quay.vessel)[:-1]]
 
 
 def current_load_estimate(plant):

@@ -90,8 +90,35 @@ def _first(mask, t):
     return float(t[idx[0]]) if idx.size else None
 
 
+def _own_penetration(loop):
+    """The loop's quay when its contact model reports a penetration of its own (``hull``: the hull's,
+    not the reference point's, :meth:`docking.contact.ContactModel.contact_penetration`), else None."""
+    from .contact import ContactModel
+    quay = getattr(getattr(loop, "plant", None), "quay", None)
+    model = getattr(quay, "contact", None)
+    if model is None or type(model).contact_penetration is ContactModel.contact_penetration:
+        return None
+    return quay
+
+
+def _ref_distances(loop, N, E):
+    """Distances [m] of the reference point (N, E) to every wall: what the supervisor's guards read."""
+    return [-((N - w.point[0]) * math.cos(w.beta) + (E - w.point[1]) * math.sin(w.beta)) for w in loop.walls]
+
+
 def _dist_fn(loop):
-    """Distances to every wall as a function of the composite state (for dense-output refinement)."""
+    """Distances to every wall as a function of the composite state (for dense-output refinement).
+
+    The same distances as the ``penetration`` signal (its negative): the reference point's, or, with
+    a contact model that reports its own penetration (``hull``), the model's."""
+    quay = _own_penetration(loop)
+    if quay is not None:
+        ps = loop.plant_slice
+        contact = loop.plant.contact
+
+        def own(x):
+            return np.array([-o.penetration for o in contact(np.asarray(x)[ps].tolist())])
+        return own
     iN, iE = loop.index("plant.N"), loop.index("plant.E")
     geo = [(math.cos(w.beta), math.sin(w.beta), w.point) for w in loop.walls]
 
@@ -422,9 +449,22 @@ def evaluate(loop, sol, m, S):
     if "berthed" in skip:
         pass
     elif m["berthing_time"] is None:
-        return False, "berthed", (f"never within {loop.physical['mission']['berth_switch_distance']:g} m of every wall "
-                                  f"(closest distances at the end: "
-                                  f"{', '.join(f'{-p:.2f} m' for p in S['penetration'][-1])})")
+        d_b = loop.physical['mission']['berth_switch_distance']
+        if _own_penetration(loop) is None:
+            return False, "berthed", (f"never within {d_b:g} m of every wall "
+                                      f"(closest distances at the end: "
+                                      f"{', '.join(f'{-p:.2f} m' for p in S['penetration'][-1])})")
+        # this contact model (hull) reports its own distances; give the ones the berthing switch reads
+        ctrl = getattr(loop, "controller", None)
+        N, E, psi = S["N"][-1], S["E"][-1], S["psi"][-1]
+        if getattr(ctrl, "hull", None) is not None:
+            walls = ctrl.walls_at(psi)
+            d = [-((N - w[0]) * w[2] + (E - w[1]) * w[3]) for w in walls]
+            what = "the hull's distances"
+        else:
+            d, what = _ref_distances(loop, N, E), "the reference point's distances"
+        return False, "berthed", (f"never within {d_b:g} m of every wall ({what} at the end: "
+                                  f"{', '.join(f'{x:.2f} m' for x in d)})")
     elif m["first_contact_time"] is None:
         return False, "berthed", "switched to berthing but never touched the quay"
     if crit["max_impact_speed"] is not None and m["impact_speed"] is not None \

@@ -231,11 +231,12 @@ class DockingController:
                  quay_time=100.0, departure_time=None, berthing=None, method="UNB1", reset_distance=None,
                  switch="SW1", switch_distance=0.5, feedforward=None, adaptive_reset=False, tau_max=None,
                  bias_clock="arrival", hold=True, keep_compensation=True, reset_from="pose", abort=None,
-                 env_load=None):
+                 env_load=None, hull=None):
         self.gains = gains
         self.reference = reference if reference is not None else ReferenceParams()
         self.walls_obj = tuple(walls)
         self.walls = prepare_walls(walls)
+        self.hull = None if hull is None else tuple((float(x), float(y)) for x, y in hull)
         self.berth = tuple(float(v) for v in berth)
         self.final = tuple(float(v) for v in final)
         self.d_berth = float(berth_switch_distance)
@@ -363,7 +364,7 @@ class DockingController:
         if sup == 1:
             if events is not None:
                 events.append("next")
-            return [arrival_guard(ul, self.walls, self.d_berth)]
+            return [arrival_guard(ul, self.walls_at(ul[2]), self.d_berth)]
         if sup == 2:
             if self.departure_time is not None:
                 out = [self.departure_time - ul[6]]
@@ -372,7 +373,7 @@ class DockingController:
             if events is not None:
                 events.append("next")
             if xl[_I_AQ] < 0.5:
-                out.append(min(wall_distances(ul, self.walls)))
+                out.append(min(wall_distances(ul, self.walls_at(ul[2]))))
                 if events is not None:
                     events.append("at_quay")
             elif self.tau_max is not None and xl[_I_HL] < 0.5:
@@ -413,7 +414,7 @@ class DockingController:
         vn = c * ul[3] - s * ul[4]
         ve = s * ul[3] + c * ul[4]
         dmin = math.inf
-        for (n0, e0, cb, sb, _b) in self.walls:
+        for (n0, e0, cb, sb, _b) in self.walls_at(psi):
             dist = -((n - n0) * cb + (e - e0) * sb)
             if dist < dmin:
                 dmin = dist
@@ -468,7 +469,7 @@ class DockingController:
             out[_I_SUP] = float(self.abort_mode)
             out[_I_TM] = 0.0
             out[0:9] = settled_state((ul[0], ul[1], psi))
-            out[_I_R:_I_R + 3] = _standoff_point(ul, self.walls, self.abort.standoff)
+            out[_I_R:_I_R + 3] = _standoff_point(ul, self.walls_at(psi), self.abort.standoff)
             return np.array(out)
         if sup == 1:                     # arrival: freeze DP output, record the environment
             pid, ff = dp_terms_flat(self.gains, ul, xl)
@@ -493,7 +494,7 @@ class DockingController:
             w = to_ned(ul[7:10], psi)
             # per-wall distance: calm-water distance plus what the wind into that wall costs the P gain
             rows, rhs = [], []
-            for (n0, e0, c, s, _b) in self.walls:
+            for (n0, e0, c, s, _b) in self.walls_at(self.berth[2]):
                 push = max(0.0, w[0] * c + w[1] * s)
                 d = d0 + push / self.kp_min
                 rows.append((c, s))
@@ -504,7 +505,25 @@ class DockingController:
             return None
         if self.reset_from == "pose":
             return _off_walls(eta, self.walls, self.reset_distance) + (float(psi),)
-        return reset_target(eta, self.walls, self.reset_distance, heading=self.berth[2])
+        return reset_target(eta, self.walls_at(self.berth[2]), self.reset_distance, heading=self.berth[2])
+
+    def walls_at(self, psi):
+        """The walls as the supervisor's distances see them at heading ``psi`` [rad].
+
+        Without a hull (every point-vessel contact model) ``self.walls``, the thesis's: distances
+        are the reference point's. With ``hull`` (body-frame outline vertices; the ``hull`` contact
+        model, whose quay acts on the outline) each wall is moved towards the vessel by the hull's
+        reach past the reference point along its normal, so that the reference point's distance to
+        the moved wall is the hull's distance to the wall (its nearest vertex's; continuous in psi).
+        """
+        if self.hull is None:
+            return self.walls
+        c, s = math.cos(psi), math.sin(psi)
+        out = []
+        for (n0, e0, cb, sb, b) in self.walls:
+            reach = max((x * c - y * s) * cb + (x * s + y * c) * sb for x, y in self.hull)
+            out.append((n0 - reach * cb, e0 - reach * sb, cb, sb, b))
+        return tuple(out)
 
     # -- post-processing helpers ----------------------------------------------------------
     def mode(self, x):

@@ -103,7 +103,7 @@ class _UNB2(UnberthingMethod):
         return unberthing_force(psi, xl[ctrl.I_F:ctrl.I_F + 3], ffn, yaw_moment=dp[2])
 
     def handover_guard(self, ctrl, xl, ul):
-        return handover_guard(ul[0:3], ctrl.walls, ctrl.d_switch, ctrl.switch)
+        return handover_guard(ul[0:3], ctrl.walls_at(ul[2]), ctrl.d_switch, ctrl.switch)
 
 
 UNB1 = _UNB1()

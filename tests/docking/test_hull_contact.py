@@ -249,3 +249,16 @@ def test_current_turns_along_the_quay():
     x[0] = 2.5
     out = dict(zip(p.output_names, p.model.output(x)))
     assert out["Vc_N"] == pytest.approx(0.2 * (1 - math.exp(-1.0))) and out["Vc_E"] == pytest.approx(0.0, abs=1e-15)
+
+
+def test_the_thesis_corner_berths_with_hull_contact_and_the_metrics_read_the_hull():
+    # the berthing switch measured from the reference point, which the hull keeps L_oa/2 off the
+    # wall ahead in a corner: the run stayed in DP and failed 'berthed' with distances near 0
+    r = docking.run("s1_unb1_reset05", {"quay.model": "hull", "sim.t_end": 200.0})
+    m = r.metrics
+    assert m["berthing_time"] is not None and m["berthing_time"] < m["first_contact_time"] < 120.0
+    # max_bounce read the reference point's distance at the hull's sample: about half a beam
+    assert m["max_bounce"] < 0.2 and m["impact_speed"] is not None
+    # a run that cannot berth says which distances the switch reads
+    r = docking.run("s1_unb1_reset05", {"quay.model": "hull", "sim.t_end": 60.0})
+    assert r.failed_criterion == "berthed" and "the hull's distances at the end" in r.failure
