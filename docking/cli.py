@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import tempfile
 import warnings
@@ -49,6 +50,19 @@ def _one_line(text, limit=400):
     text = str(text).replace("\r\n", " ").replace("\n", " ").replace("\r", " ")
     text = "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
     return text if len(text) <= limit else text[:limit] + "..."
+
+
+_STATE_DUMP = re.compile(r"\[[-+0-9.eEnaif, ]*\]")
+
+
+def _no_state(text):
+    """``text`` with each state vector it quotes (a bracketed list of more than three numbers, as
+    hybrid.solve's failure messages give ``x``) written as its length: ``x=[70 values]``. The full
+    message stays in ``solution.message`` and in ``--json``'s ``failure``."""
+    def short(m):
+        n = m.group(0).count(",") + 1
+        return f"[{n} values]" if n > 3 else m.group(0)
+    return _STATE_DUMP.sub(short, str(text))
 
 
 def _write_err(line):
@@ -206,7 +220,7 @@ def cmd_run(args):
         data["warnings"] = warned
         print(json.dumps(data, indent=2))
     else:
-        verdict = "SUCCESS" if res.success else f"FAILED ({res.failed_criterion}): {res.failure}"
+        verdict = "SUCCESS" if res.success else f"FAILED ({res.failed_criterion}): {_no_state(res.failure)}"
         if not res.success and warned:
             verdict += f" (numerical warnings: {warned[0]})"
         print(f"{res.scenario}: {verdict}")

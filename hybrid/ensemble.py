@@ -35,7 +35,7 @@ turns ``<= 0`` (enters D) or the C guard turns ``> 0`` (leaves C; then it jumps 
 points of its dense output and its end; the crossing is located on the member's own dense
 output by regula falsi to two ulps of t (for leaving C a point that has
 left); the half-open restart after a jump; the Zeno rule on flow lengths (an accumulation after
->= 10 non-increasing flows with a geometric trend, ``zeno_ratio``, ``zeno_jumps`` and the
+>= 10 shrinking flows with a geometric trend, ``zeno_ratio``, ``zeno_jumps`` and the
 repeating-state test for bursts, all relative to ``spacing(t)``, never to ``t_span``); the
 terminations T_END, J_END, NOT_IN_C_OR_D, ZENO, NONFINITE, BLOWUP, STALL and STEP_LIMIT with
 messages naming t, j and x.
@@ -854,7 +854,7 @@ class _Ensemble:
         eps0 = _ZERO_ULPS * np.spacing(np.abs(t))
         zero = L <= eps0
         run = self.z_run[rows]
-        cont = (run > 0) & (L <= self.z_last[rows] + eps0)
+        cont = (run > 0) & (zero | (L < self.z_last[rows] - eps0))   # shrinking flows (solver._zeno)
         run = np.where(cont, run + 1, 1)
         self.z_run[rows] = run
         self.z_start[rows] = np.where(cont, self.z_start[rows], t - L)
@@ -872,7 +872,7 @@ class _Ensemble:
                 key = X[k].tobytes()
                 if int(run[k]) - burst >= _ZENO_MIN_RUN:
                     out[k] = True
-                    msgs[k] = (f"accumulation of jumps: {int(run[k])} non-increasing flows reached numerically zero "
+                    msgs[k] = (f"accumulation of jumps: {int(run[k])} shrinking flows reached numerically zero "
                                "length at t")
                 elif burst >= self.zeno_jumps and key in seen:
                     out[k] = True

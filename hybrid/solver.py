@@ -51,7 +51,9 @@ Missed crossings and grazing
 Zeno, bursts and stalls (invariant under a shift of time and the horizon)
     Flow lengths are compared with ``spacing(t)`` and with each other, never
     with ``t_span``. *Accumulation*: after at least 10 consecutive
-    non-increasing flows whose geometric trend (ratio r <= 0.999 over the
+    shrinking flows (each shorter than the one before by more than
+    ``64 spacing(t)``; equal flows, e.g. a periodic timer's, start a new run)
+    whose geometric trend (ratio r <= 0.999 over the
     last 8) puts the accumulation point ``t* = t + L r / (1 - r)`` within
     ``zeno_ratio`` of the run's duration, or once such a run reaches flows of
     ``64 spacing(t)`` (numerically instantaneous), the run ends ZENO with
@@ -121,7 +123,7 @@ _EXPLICIT_RK = (RK23, RK45, DOP853)
 # outcome of one flow
 _F_TEND, _F_LEAVE_C, _F_ENTER_D, _F_END = range(4)
 
-#: consecutive non-increasing flows before an accumulation can be declared
+#: consecutive shrinking flows before an accumulation can be declared
 _ZENO_MIN_RUN = 10
 #: a flow this many spacings of t long (or shorter) is numerically instantaneous
 _ZERO_ULPS = 64.0
@@ -435,7 +437,7 @@ class _Run:
         self._last_L = None          # length of the longest flow so far
         self._rk = None              # the explicit Runge-Kutta solver of the flows so far (see _restart)
         # Zeno bookkeeping
-        self._flows = []             # lengths of the current non-increasing run of flows
+        self._flows = []             # lengths of the current run of shrinking flows
         self._run_start = None       # start time of that run
         self._burst = 0              # consecutive instantaneous jumps
         self._burst_seen = set()
@@ -482,7 +484,10 @@ class _Run:
         eps0 = _ZERO_ULPS * math.ulp(abs(t))
         zero = L <= eps0
         flows = self._flows
-        if flows and L <= flows[-1] + eps0:
+        # a run is of shrinking flows: a flow as long as the one before (to within eps0: a periodic
+        # timer's samples) is no step toward an accumulation and starts a new run, or a sampler's
+        # steady flows followed by one simultaneous pair of jumps would read as Zeno
+        if flows and (zero or L < flows[-1] - eps0):
             flows.append(L)
             if len(flows) > 64:
                 del flows[0]
@@ -504,7 +509,7 @@ class _Run:
             self._burst += 1
             key = x.tobytes()
             if self._run_n - self._burst >= _ZENO_MIN_RUN:
-                return (f"accumulation of jumps: {self._run_n} non-increasing flows reached "
+                return (f"accumulation of jumps: {self._run_n} shrinking flows reached "
                         f"numerically zero length at t"), t
             if self._burst >= self.zeno_jumps and key in self._burst_seen:
                 return f"chattering: a burst of {self._burst} instantaneous jumps with a repeating state", t

@@ -256,3 +256,10 @@ def test_file_errors_from_any_command_are_one_line(exc, line, capsys, monkeypatc
     monkeypatch.setattr(api, "run", fails)
     assert main(["run", "s1_unb1_reset05"]) == 2
     assert capsys.readouterr().err.strip().splitlines() == [line]
+
+
+def test_verdict_names_the_state_by_its_length():
+    from docking.cli import _no_state
+    msg = "Zeno: ...; stopped at t=205.1, j=2076, x=[3.0, 5.0, -1.5e-05, nan, inf, -inf, 2.0]"
+    assert _no_state(msg) == "Zeno: ...; stopped at t=205.1, j=2076, x=[7 values]"
+    assert _no_state("distances [1.0, 2.0] m") == "distances [1.0, 2.0] m"

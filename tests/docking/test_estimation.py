@@ -22,3 +22,12 @@ def test_docking_on_estimates_berths_like_on_true_states():
     # and the docking on estimates berths within a second or two of the ideal-state run
     ideal = case("s1_unb1_reset05")
     assert abs(res.metrics["berthing_time"] - ideal.metrics["berthing_time"]) < 2.0
+
+
+def test_docking_on_estimates_runs_past_the_corner_contact():
+    # the 10 Hz sensor makes every flow between contact events 0.1 s long; the corner contact at
+    # about 205 s is a pair of jumps at one instant (wall 1 arrives, wall 0 released), which the
+    # solver's Zeno rule took for an accumulation after ten equal flows (ZENO at t = 205.1 s)
+    res = run("s2_unb2_sw1_ff", {"control.observer": "true"})
+    assert str(res.solution.termination) == "T_END", res.solution.message
+    assert res.success, res.failure
