@@ -38,6 +38,10 @@ NONE_WORDS = ("none", "off", "null")
 T_END_CAP = 3600.0
 #: Longest run accepted with ``sim.allow_long = true``, s as written.
 T_END_CAP_LONG = 1.0e6
+#: Fastest current accepted, m/s full scale (``current.speed`` is written at the vessel's scale, so
+#: its limit is this / sqrt(model scale)). Assumed: beyond any tidal current at a quay (harbour
+#: currents are below 2 m/s; the world's strongest tidal races reach 5-10 m/s in open sounds).
+MAX_CURRENT_FULL_SCALE = 5.0
 #: Most solver steps a run may be forced to take by ``sim.max_step`` (t_end / max_step).
 MAX_STEPS = 50_000
 #: Largest gust grid (samples) the wind model builds (docking/wind.py, ``_MAX_GRID``).
@@ -284,8 +288,10 @@ KEYS = (
        "(1974), J. Fluid Mech. 64:529 (deficit ~ H/x); constants assumed (docking/wind.py shelter_factor)",
        lo=0.0, hi=1e3, reason="assumed: no quay building is higher than 1 km", dim=1),
     _k("current.speed", "float", 0.0, "m/s", "constant current, at the vessel's scale",
-       "assumed: 0 (the thesis has none)", lo=0.0, hi=5.0,
-       reason="assumed: 5 m/s is beyond any tidal current", dim=0.5),
+       "assumed: 0 (the thesis has none)", lo=0.0, hi=math.inf,
+       reason="assumed: 5 m/s full scale is beyond any tidal current at a quay, i.e. 5/sqrt(model scale) "
+              "as written: 0.913 m/s for the 1:30 cs3", dim=0.5,
+       allowed="[0, 5/sqrt(model scale)] (cs3: [0, 0.913])"),
     _k("current.direction_to", "float", 0.0, "deg", "where the current flows to (0 = north)",
        "oceanographic convention (Fossen 2021, 10.3)",
        lo=-360.0, hi=360.0, reason=_ANGLE_REASON),
@@ -554,7 +560,7 @@ def check_value(name, v, cfg=None):
 
 def _dynamic_bounds(name, cfg):
     """``(lo, hi, reason)`` of a key whose range depends on other keys, else ``(None, None, None)``."""
-    if cfg is None or name not in ("wind.speed", "scale", "sim.t_end"):
+    if cfg is None or name not in ("wind.speed", "current.speed", "scale", "sim.t_end"):
         return None, None, None
     if name == "sim.t_end":
         if cfg.get("sim", {}).get("allow_long") is True:
@@ -569,6 +575,10 @@ def _dynamic_bounds(name, cfg):
     if name == "wind.speed":
         return 0.0, 60.0 / math.sqrt(model_scale), (f"60 m/s full scale (beyond any storm) for the "
                                                     f"1:{model_scale:g} {preset}")
+    if name == "current.speed":
+        return 0.0, MAX_CURRENT_FULL_SCALE / math.sqrt(model_scale), (
+            f"{MAX_CURRENT_FULL_SCALE:g} m/s full scale (beyond any tidal current at a quay) for the "
+            f"1:{model_scale:g} {preset}")
     return model_scale / 1000.0, model_scale, (f"for vessel.preset {preset}, a 1:{model_scale:g} model: "
                                                f"{_fmt(model_scale)} is full size, {_fmt(model_scale / 1000)} "
                                                f"is 1:1000, the smallest the wind model covers")
@@ -639,6 +649,14 @@ def check_config(cfg):
     if ws > vmax:
         raise ConfigError("wind.speed", f"must be in [0, {vmax:.4g}] m/s for vessel.preset {preset} (60 m/s "
                                         f"full scale at 1:{model_scale:g}, beyond any storm), got {show_value(ws)}")
+
+    # current: 5 m/s full scale, as written
+    cmax = MAX_CURRENT_FULL_SCALE / math.sqrt(model_scale)
+    cs = cfg["current"]["speed"]
+    if cs > cmax:
+        raise ConfigError("current.speed", f"must be in [0, {cmax:.4g}] m/s for vessel.preset {preset} "
+                                           f"({MAX_CURRENT_FULL_SCALE:g} m/s full scale at 1:{model_scale:g}, beyond "
+                                           f"any tidal current at a quay), got {show_value(cs)}")
 
     # run length, step count, gust grid
     sim = cfg["sim"]
