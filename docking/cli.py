@@ -318,6 +318,8 @@ def cmd_campaign(args):
         from .campaign import Campaign, load_results, run_campaign
         from .campaign.report import campaign_report
         camp = Campaign.from_toml(args.file, max_runs=args.max_runs)
+        if args.db is not None and not args.db.strip():
+            raise ConfigError("--db", "needs a file name, got an empty string")
         db = args.db or os.path.splitext(args.file)[0] + ".db"
         if args.plot is not None:
             _check_output("--plot", args.plot, _figure_formats())
@@ -372,7 +374,7 @@ def add_envelope_arguments(parser):
     parser.add_argument("--speeds", default="0:6", help="bisection range of wind.speed, LO:HI m/s (default 0:6)")
     parser.add_argument("--tol", type=float, default=0.25, help="bisection tolerance, m/s (default 0.25)")
     parser.add_argument("--seeds", type=int, default=None, help="gusts: this many NORSOK seeds per speed")
-    parser.add_argument("--quantile", type=float, default=0.95,
+    parser.add_argument("--quantile", type=float, default=None,
                         help="with --seeds: fraction of seeds that must succeed (default 0.95)")
     parser.add_argument("--check-below", type=int, default=1,
                         help="monotonicity check: extra speeds run below each result (default 1)")
@@ -396,6 +398,12 @@ def cmd_envelope(args):
     from pathlib import Path
     try:
         from .envelope import envelope, plot_envelope
+        if not args.out.strip():
+            raise ConfigError("--out", "needs a folder name, got an empty string")
+        if args.db is not None and not args.db.strip():
+            raise ConfigError("--db", "needs a file name, got an empty string")
+        if args.quantile is not None and args.seeds is None:
+            raise ConfigError("--quantile", "counts the gust seeds that succeed: give it with --seeds N")
         out = Path(args.out)
         if out.exists() and not out.is_dir():
             raise ConfigError("--out", f"{out} is a file; give a folder for envelope.png/.csv/.md")
@@ -406,7 +414,8 @@ def cmd_envelope(args):
         db = args.db or str(out / "envelope.db")
         res = envelope(args.base, args.directions, args.methods, operation=args.operation, speeds=args.speeds,
                        tol=args.tol, seeds=args.seeds, db=db, workers=args.workers, scheduler=args.scheduler,
-                       dask_local=args.dask_local, quantile=args.quantile, fixed=_overrides(args.set),
+                       dask_local=args.dask_local, quantile=0.95 if args.quantile is None else args.quantile,
+                       fixed=_overrides(args.set),
                        check_below=args.check_below, progress=not args.no_progress, max_runs=args.max_runs)
         md = res.to_markdown(out / "envelope.md")
         res.to_csv(out / "envelope.csv")

@@ -512,6 +512,10 @@ def check_value(name, v, cfg=None):
     if kind == "str":
         if not isinstance(v, str):
             raise ConfigError(name, f"must be a string, got {show_value(v)}")
+        if any(c in v for c in "\n\r\0"):
+            raise ConfigError(name, f"must be one line of text, got {show_value(v)}")
+        if name == "name" and not v.strip():
+            raise ConfigError(name, "must not be empty (it heads every line the run prints)")
         return v
     if kind == "choice":
         reg = getattr(k.choices, "registry", None)

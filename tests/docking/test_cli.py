@@ -128,6 +128,16 @@ CORPUS = [
     (["run", "a\nb"], "scenario: unknown scenario"),
     (["show", "nope"], "scenario: unknown scenario 'nope'"),
     (["keys", "nope"], "TABLE: must be one of"),
+    (["run", "s1_unb1_reset05", "--set", "name="], "name: must not be empty"),
+    (["run", "s1_unb1_reset05", "--set", "description=a\nb"], "description: must be one line of text"),
+    (["run", "s1_unb1_reset05", "--set", "quay.beta=[0,0]"], "quay.beta: walls 0 and 1 are one wall"),
+    (["run", "s1_unb1_reset05", "--set", "control.controller=builtins:len"], "control.controller: 'builtins:len'"),
+    (["envelope", "--out", ""], "--out: needs a folder name"),
+    (["envelope", "--out", "{t}/e", "--db", ""], "--db: needs a file name"),
+    (["envelope", "--out", "{t}/e", "--quantile", "0.5"], "--quantile: counts the gust seeds"),
+    (["envelope", "--out", "{t}/e", "--speeds", "0:100"], "speeds: the top of the range, 100 m/s"),
+    (["envelope", "--out", "{t}/e", "--set", "wind.speed=3"], "fixed.wind.speed: is set by the envelope"),
+    (["envelope", "--out", "{t}/e", "--directions", "0:360:1e-6"], "directions: '0:360:1e-6' gives more than"),
 ]
 
 
