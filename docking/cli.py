@@ -203,6 +203,7 @@ def cmd_run(args):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = run(args.scenario, overrides)
+        n_run = len(caught)                  # the run's own; the figure's (layout, fonts) come after
         if args.plot or args.animate:
             from . import plots
             spec = getattr(res.loop, "controller_spec", None)
@@ -215,14 +216,15 @@ def cmd_run(args):
                 flag = "--animate" if args.animate and not args.plot else "--plot"
                 raise ConfigError(flag, f"cannot write the figure: {exc.strerror or exc}") from None
     warned = _warning_summary(caught)
+    numerical = _warning_summary(caught[:n_run])
     if args.json:
         data = res.to_json()
         data["warnings"] = warned
         print(json.dumps(data, indent=2))
     else:
         verdict = "SUCCESS" if res.success else f"FAILED ({res.failed_criterion}): {_no_state(res.failure)}"
-        if not res.success and warned:
-            verdict += f" (numerical warnings: {warned[0]})"
+        if not res.success and numerical:
+            verdict += f" (numerical warnings: {numerical[0]})"
         print(f"{res.scenario}: {verdict}")
         print("modes: " + ", ".join(_mode_text(m) for m in res.modes))
         print(f"termination {res.solution.termination}, {res.solution.jump_count} jumps, "

@@ -273,3 +273,21 @@ def test_verdict_names_the_state_by_its_length():
     msg = "Zeno: ...; stopped at t=205.1, j=2076, x=[3.0, 5.0, -1.5e-05, nan, inf, -inf, 2.0]"
     assert _no_state(msg) == "Zeno: ...; stopped at t=205.1, j=2076, x=[7 values]"
     assert _no_state("distances [1.0, 2.0] m") == "distances [1.0, 2.0] m"
+
+
+def test_a_figure_warning_is_not_called_numerical_in_the_verdict(tmp_path, capsys, monkeypatch):
+    import warnings as w
+
+    from docking import plots
+
+    real = plots.save
+
+    def warn_and_save(fig, path, **kw):
+        w.warn("constrained_layout not applied", UserWarning)
+        return real(fig, path, **kw)
+    monkeypatch.setattr(plots, "save", warn_and_save)
+    rc = main(["run", "s2_unb2_sw1", "--set", "sim.t_end=5", "--plot", str(tmp_path / "x.png")])
+    out = capsys.readouterr().out.splitlines()
+    assert rc == 0 and out[0].startswith("s2_unb2_sw1: FAILED (berthed)")
+    assert "numerical warnings" not in out[0]
+    assert any(line.startswith("warnings: UserWarning: constrained_layout not applied") for line in out)
