@@ -444,13 +444,23 @@ def _fmt(v):
     return f"{v:.4g}"
 
 
+def _fmt_bound(v, upper):
+    """``v`` to 4 significant digits, rounded into the range it bounds (an upper bound down, a
+    lower one up), so that the value shown is itself accepted."""
+    text = _fmt(v)
+    if not math.isfinite(v) or v == 0.0 or float(text) == v or (float(text) < v) == upper:
+        return text
+    step = 10.0 ** (math.floor(math.log10(abs(v))) - 3)
+    return _fmt((math.floor if upper else math.ceil)(v / step) * step)
+
+
 def _range_text(k, lo=None, hi=None, reason=None, unit=None):
     lo = k.lo if lo is None else lo
     hi = k.hi if hi is None else hi
     reason = k.reason if reason is None else reason
     unit = k.unit if unit is None else unit
     u = f" {unit}" if unit else ""
-    s = f"{'(' if k.lo_open else '['}{_fmt(lo)}, {_fmt(hi)}{')' if k.hi_open else ']'}{u}"
+    s = f"{'(' if k.lo_open else '['}{_fmt_bound(lo, False)}, {_fmt_bound(hi, True)}{')' if k.hi_open else ']'}{u}"
     return s + (f" ({reason})" if reason else "")
 
 
@@ -651,14 +661,14 @@ def check_config(cfg):
     vmax = 60.0 / math.sqrt(model_scale)
     ws = cfg["wind"]["speed"]
     if ws > vmax:
-        raise ConfigError("wind.speed", f"must be in [0, {vmax:.4g}] m/s for vessel.preset {preset} (60 m/s "
+        raise ConfigError("wind.speed", f"must be in [0, {_fmt_bound(vmax, True)}] m/s for vessel.preset {preset} (60 m/s "
                                         f"full scale at 1:{model_scale:g}, beyond any storm), got {show_value(ws)}")
 
     # current: 5 m/s full scale, as written
     cmax = MAX_CURRENT_FULL_SCALE / math.sqrt(model_scale)
     cs = cfg["current"]["speed"]
     if cs > cmax:
-        raise ConfigError("current.speed", f"must be in [0, {cmax:.4g}] m/s for vessel.preset {preset} "
+        raise ConfigError("current.speed", f"must be in [0, {_fmt_bound(cmax, True)}] m/s for vessel.preset {preset} "
                                            f"({MAX_CURRENT_FULL_SCALE:g} m/s full scale at 1:{model_scale:g}, beyond "
                                            f"any tidal current at a quay), got {show_value(cs)}")
 

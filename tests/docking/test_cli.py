@@ -111,7 +111,7 @@ CORPUS = [
     (["run", "s1_unb1_reset05", "--set", "sim.max_step=1e-12"], "sim.max_step: must be >= sim.t_end/50,000"),
     (["run", "s1_unb1_reset05", "--set", "start.pose=[1e300,0,0]"], "start.pose[0]: must be in [-1e+05, 1e+05] m"),
     (["run", "s1_unb1_reset05", "--set", "quay.position=[1e300,1e300]"], "quay.position[0]: must be in"),
-    (["run", "s1_unb1_reset05", "--set", "current.speed=1e308"], "current.speed: must be in [0, 0.9129] m/s"),
+    (["run", "s1_unb1_reset05", "--set", "current.speed=1e308"], "current.speed: must be in [0, 0.9128] m/s"),
     (["run", "s1_unb1_reset05", "--set", "quay.model=fender", "--set", "quay.stiffness=1e300"], "quay.stiffness"),
     (["run", "s1_unb1_reset05", "--set", "scale=0.001"], "scale: must be in [0.03, 30] (for vessel.preset cs3"),
     (["run", "s1_unb1_reset05", "--set", "wind.f_max=1e-300"], "wind.f_max: must be in [1e-06, 5] Hz"),

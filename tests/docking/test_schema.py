@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from hypothesis import given, strategies as st
 
 from docking import registry, scenario, schema
 from docking.cli import main
@@ -123,7 +124,7 @@ def test_keys_lists_a_table_and_refuses_an_unknown_one(capsys):
     ({"quay.model": "fender", "quay.stiffness": 1e300}, "quay.stiffness", "must be in (0, 1e+12] N/m"),
     ({"quay.model": "fender", "quay.stiffness": 1e9}, "quay.stiffness", "sqrt(k/m) above 100 rad/s"),
     ({"control.ref_omega": 1e308}, "control.ref_omega", "must be in (0, 10] rad/s"),
-    ({"current.speed": 1e308}, "current.speed", "must be in [0, 0.9129] m/s"),
+    ({"current.speed": 1e308}, "current.speed", "must be in [0, 0.9128] m/s"),
     ({"current.speed": 1.0}, "current.speed", "5 m/s full scale (beyond any tidal current at a quay) for the 1:30 cs3"),
     ({"start.pose": [1e300, 0, 0]}, "start.pose[0]", "must be in [-1e+05, 1e+05] m"),
     ({"quay.position": [1e300, 0]}, "quay.position[0]", "must be in [-1e+05, 1e+05] m"),
@@ -197,3 +198,18 @@ def test_a_controller_factory_from_python_is_accepted_and_shown_as_a_reference()
     assert cfg["control"]["controller"] is test_free_directions_is_the_open_half_plane_test
     assert ('controller = "tests.docking.test_schema:test_free_directions_is_the_open_half_plane_test"'
             in scenario.dumps(cfg))
+
+
+@given(st.floats(min_value=1e-12, max_value=1e12, allow_nan=False) | st.floats(min_value=-1e12, max_value=-1e-12))
+def test_a_shown_bound_lies_inside_the_range_it_bounds(v):
+    from docking.schema import _fmt_bound
+    hi, lo = float(_fmt_bound(v, True)), float(_fmt_bound(v, False))
+    assert hi <= v <= lo
+    assert abs(hi - v) <= 1e-3 * abs(v) and abs(lo - v) <= 1e-3 * abs(v)
+
+
+def test_the_shown_current_limit_is_accepted():
+    # 5 / sqrt(30) = 0.912871: '0.9129' was shown and then refused
+    scenario.load("s1_unb1_reset05", {"current.speed": 0.9128})
+    with pytest.raises(ConfigError, match=r"current.speed: must be in \[0, 0.9128\] m/s"):
+        scenario.load("s1_unb1_reset05", {"current.speed": 0.9129})
