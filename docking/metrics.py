@@ -77,7 +77,7 @@ __all__ = ["CRITERIA", "compute", "evaluate", "wall_label"]
 #: The success criteria, in the order :func:`evaluate` checks them (it reports the first that
 #: fails). ``aborted`` fails a run whose unberthing the supervisor aborted (issue 10); it is checked
 #: after ``departed`` and before the criteria of the departure, which an aborted run does not reach.
-CRITERIA = ("termination", "berthed", "max_impact_speed", "max_bounce", "departed", "aborted", "clear_within",
+CRITERIA = ("termination", "quay_held", "berthed", "max_impact_speed", "max_bounce", "departed", "aborted", "clear_within",
             "no_recontact", "max_final_error")
 
 
@@ -446,6 +446,11 @@ def evaluate(loop, sol, m, S):
     skip = m.get("_skipped", {})
     if sol.termination.value != "T_END":
         return False, "termination", f"the run ended with {sol.termination}: {sol.message}"
+    quay = getattr(getattr(loop, "plant", None), "quay", None)
+    limit = quay.contact.gives_way(quay) if quay is not None and m.get("max_penetration") is not None else None
+    if limit is not None and m["max_penetration"] > limit[0]:
+        return False, "quay_held", (f"the quay gave way: {m['max_penetration']:.3g} m past a wall (more than "
+                                    f"{limit[0]:.3g} m): {limit[1]}")
     if "berthed" in skip:
         pass
     elif m["berthing_time"] is None:

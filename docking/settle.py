@@ -102,8 +102,8 @@ def settled_stop(loop, judged=None, *, keep_contacts=False):
 
     def decided(name):
         """'pass', 'fail', or None (undecided); pre-departure criteria count as 'pass' once decided."""
-        if name == "termination":
-            return "pass"
+        if name in ("termination", "quay_held"):
+            return "pass"                  # judged on the run as it ended (a stopped run: as stopped)
         if name == "berthed":
             return "pass" if st["berthed"] and st["touched"] else None
         if name in ("max_impact_speed", "max_bounce", "departed"):

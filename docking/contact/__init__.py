@@ -67,6 +67,12 @@ class ContactModel:
     #: modes whose transitions never read the wall's multiplier (package docstring)
     multiplier_free_modes = ()
 
+    def gives_way(self, quay):
+        """``(depth [m], why)``: a penetration past which the model is no wall any more (its
+        force is bounded and the load exceeded it), or None (the model holds any load). A run
+        deeper than ``depth`` fails ``quay_held`` with ``why`` (:func:`docking.metrics.evaluate`)."""
+        return None
+
     def quay_options(self, q):
         """Keyword arguments of :class:`docking.quay.Quay` taken from the ``[quay]`` table."""
         return {k: q[k] for k in self.keys if q.get(k) is not None}

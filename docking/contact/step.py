@@ -55,6 +55,11 @@ from . import CONSTRAINED, CORNER_COUPLING, ImpactContact
 __all__ = ["StepContact", "STEP", "CORNER_COUPLING"]
 
 
+#: Penetration past which the step model's wall has given way, as a fraction of L_pp. Assumed:
+#: a vessel held against the wall is 1e-4..1e-3 m in (model scale), 100x below this.
+GIVES_WAY = 0.05
+
+
 class StepContact(ImpactContact):
     """``-F_q G`` past the wall (mode 1), Filippov sliding on the wall (mode 2)."""
 
@@ -66,6 +71,13 @@ class StepContact(ImpactContact):
     #: (:meth:`docking.quay.Quay.jump_guard` and :meth:`~docking.quay.Quay.jump` then skip the contact
     #: evaluation)
     multiplier_free_modes = (0.0, 1.0)
+
+    def gives_way(self, quay):
+        # F_q is a bounded force: a load into the wall above it pushes the vessel through; 5 % of
+        # L_pp (0.11 m on the cs3, 3.4 m full scale) is no quay (a held vessel is at 1e-4..1e-3 m)
+        return GIVES_WAY * quay.L_ref, (f"the load into the wall exceeded the step model's force "
+                                        f"F_q = {quay.step_force:.4g} N (thesis 2.1.4: 10 x the largest "
+                                        f"thrust); quay.model = rigid, fender or hull do not give way")
 
     def configure(self, quay, thrusters, options):
         from ..thrusters import ThrusterParams

@@ -36,17 +36,17 @@ class Operation:
 
 OPERATIONS = {
     "berthing": Operation(
-        "berthing", ("termination", "berthed", "max_impact_speed"),
+        "berthing", ("termination", "quay_held", "berthed", "max_impact_speed"),
         "berthed (within berth_switch_distance of every wall and touching the quay) with every "
         "impact slower than criteria.max_impact_speed; wind from t = 0 (wind.onset = 0)",
         defaults={"wind.onset": 0.0}),
     "holding": Operation(
-        "holding", ("termination", "berthed", "max_bounce", "departed"),
+        "holding", ("termination", "quay_held", "berthed", "max_bounce", "departed"),
         "held at the quay until departure: never more than criteria.max_bounce off a wall it "
         "touched, with the wind switched on during the quay phase (wind.onset, thesis: 180 s)",
         forced={"criteria.max_impact_speed": "none"}),
     "unberthing": Operation(
-        "unberthing", ("termination", "berthed", "departed", "aborted", "clear_within", "no_recontact",
+        "unberthing", ("termination", "quay_held", "berthed", "departed", "aborted", "clear_within", "no_recontact",
                        "max_final_error"),
         "departed and not aborted, clear of every wall by unberthing.switch_distance within "
         "criteria.clear_within seconds, and no re-contact after leaving a wall by "

@@ -412,3 +412,16 @@ def test_a_wall_given_twice_is_refused_and_parallel_or_disjoint_walls_are_not():
         Q.Quay([Q.Wall((3.0, 5.0), 0.0, extent=(-2, 2)), Q.Wall((3.0, 6.0), 0.0, extent=(0, 3))], "hull", CS3, TH)
     Q.Quay([Q.Wall((3.0, 5.0), 0.0), Q.Wall((8.0, 5.0), 0.0)], "step", CS3, TH)       # parallel lines
     Q.Quay([Q.Wall((3.0, 5.0), 0.0, extent=(-2, 0)), Q.Wall((3.0, 5.0), 0.0, extent=(1, 3))], "hull", CS3, TH)
+
+
+def test_a_step_wall_that_gives_way_fails_quay_held_and_the_other_models_do_not():
+    import docking
+    from docking.contact.step import GIVES_WAY
+    # F_q = 10 x 1e-3 N: the 2.7 m/s wind pushes the vessel through the wall (24.8 m past it)
+    r = docking.run("s2_unb1_reset05", {"thrusters.tau_max": [1e-3, 1e-3, 1e-3]})
+    assert r.failed_criterion == "quay_held" and r.metrics["max_penetration"] > GIVES_WAY * 1.971
+    assert "F_q = 0.01 N" in r.failure
+    # the thesis case is 1e-4 m in: far from it
+    r = docking.run("s2_unb1_reset05")
+    assert r.success and r.metrics["max_penetration"] < 1e-2 * GIVES_WAY * 1.971
+    assert Q.Quay([Q.Wall((3.0, 5.0), 0.0)], "rigid", CS3).contact.gives_way(None) is None
