@@ -32,8 +32,10 @@ guard with every wall free needs neither the velocity nor the load
 (:meth:`docking.quay.Quay.free_jump_guard`). Optional: ``multiplier_free_modes``, the mode
 values in which the model's ``transitions`` never read the wall's multiplier ``lam_i`` (step:
 ``(0.0, 1.0)``, rigid and fender: ``(0.0,)``); with every wall in one of them the jump guard and
-the jump map skip the contact evaluation. A new contact model is one file with a subclass and
-one ``CONTACT_MODELS.register`` call.
+the jump map skip the contact evaluation. Optional: ``gives_way(quay)``, ``(depth [m], why)``
+where the model's force is bounded (step: 5 % of L_pp, F_q exceeded), so that a run deeper past a
+wall fails the ``quay_held`` criterion; the default None is a wall that holds any load. A new
+contact model is one file with a subclass and one ``CONTACT_MODELS.register`` call.
 """
 
 from __future__ import annotations
