@@ -40,7 +40,10 @@ def _name(s):
 
 
 def _check_key(key):
-    if not isinstance(key, str) or not _KEY_RE.match(key):
+    if not isinstance(key, str):
+        raise ConfigError("key", f"must be a dotted scenario key, a string like \"wind.speed\", got "
+                                 f"{_short(key)} ({type(key).__name__})")
+    if not _KEY_RE.match(key):
         raise ConfigError(_name(key), "not a dotted scenario key (like wind.speed: names of letters, "
                                     "digits and _ joined by dots)")
     return key
@@ -371,6 +374,9 @@ class Axis:
         if "key" not in d:
             raise ConfigError(f"{where}.key", "missing")
         key, group = d["key"], d.get("group")
+        if not isinstance(key, str):
+            raise ConfigError(f"{where}.key", f"must be a dotted scenario key, a string like \"wind.speed\", "
+                                              f"got {_short(key)} ({type(key).__name__})")
         _check_key(key)
         forms = [f for f in ("values", "linspace", "range", "random") if f in d]
         if len(forms) != 1:

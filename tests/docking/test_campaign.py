@@ -203,6 +203,7 @@ class TestCampaign:
         ('key = "wind.speed"\nrandom = { uniform = [1, 2], n = 3, seed = 1, sead = 2 }', "wind.speed"),
         ('key = "wind.sp eed"\nvalues = [1]', "wind.sp eed"),
         ('key = "wind.direction_from"\nrange = [0, 360, 0]', "wind.direction_from"),
+        ('key = 5\nvalues = [1]', "axis[0].key"),
     ])
     def test_bad_toml_names_the_key(self, tmp_path, axis, field):
         p = tmp_path / "bad.toml"
