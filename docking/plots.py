@@ -880,7 +880,8 @@ def plot_hull_contact(res, times=None, fig=None, force_scale=None):
     L = quay.vessel.L_oa
     peak = max(float(force.max()), 1e-12)
     scale = 0.15 * L / peak if force_scale is None else force_scale
-    ks = [int(np.argmin(np.abs(t - tq))) for tq in times]
+    # one hull per sample (a time past the end, or two times nearest one sample, draw it once)
+    ks = list(dict.fromkeys(int(np.argmin(np.abs(t - tq))) for tq in times))
     Ns = eta[ks, 0]
     Es = eta[ks, 1]
     box = (Ns.min() - 0.5 * L, Ns.max() + 0.5 * L, Es.min() - 0.8 * L, Es.max() + 0.8 * L)
