@@ -260,6 +260,9 @@ def cmd_keys(args):
             raise ConfigError("--markdown", "writes every table; give no TABLE")
         sys.stdout.write(schema.markdown())
     else:
+        if args.table is not None and not args.table.strip():
+            raise ConfigError("TABLE", f"must be one of {', '.join(t or '(top level)' for t in schema.TABLES)}, "
+                                          f"got an empty string")
         print(schema.describe(args.table))
     return EXIT_OK
 

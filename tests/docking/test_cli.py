@@ -128,6 +128,7 @@ CORPUS = [
     (["run", "a\nb"], "scenario: unknown scenario"),
     (["show", "nope"], "scenario: unknown scenario 'nope'"),
     (["keys", "nope"], "TABLE: must be one of"),
+    (["keys", ""], "TABLE: must be one of (top level), vessel"),
     (["run", "s1_unb1_reset05", "--set", "name="], "name: must not be empty"),
     (["run", "s1_unb1_reset05", "--set", "description=a\nb"], "description: must be one line of text"),
     (["run", "s1_unb1_reset05", "--set", "quay.beta=[0,0]"], "quay.beta: walls 0 and 1 are one wall"),
