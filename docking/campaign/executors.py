@@ -7,6 +7,7 @@ import multiprocessing
 import os
 import re
 import socket
+import sys
 import threading
 import time
 import traceback
@@ -329,8 +330,12 @@ def _run_dask(todo, run_fn, base, scheduler, dask_local, handle, bar, group=None
     client, own = dask_client(scheduler, dask_local)
     from distributed import as_completed
     try:
-        if bar is not None and getattr(client, "dashboard_link", None):
-            bar.write(f"Dask dashboard: {client.dashboard_link}")
+        if getattr(client, "dashboard_link", None):
+            line = f"Dask dashboard: {client.dashboard_link}"
+            if bar is not None:
+                bar.write(line)
+            elif own:                           # a cluster of ours, no bar (progress off): where to watch it
+                print(line, file=sys.stderr)
         tag = uuid.uuid4().hex[:8]
         jobs = _groups(todo, group)
         futs = client.map(_execute_group, [[t for _, t in g] for g in jobs], run_fn=run_fn, base=base, pure=False,
