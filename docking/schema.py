@@ -647,6 +647,11 @@ def check_config(cfg):
     if f["slowdown_distance"] <= f["handover_radius"]:
         raise ConfigError("ferry.slowdown_distance", f"must exceed ferry.handover_radius = "
                                                      f"{f['handover_radius']:g} m, got {show_value(f['slowdown_distance'])}")
+    for side in ("a", "b"):                  # each quay's walls must leave water, as quay.beta's
+        if not _free_directions(f[f"beta_{side}"]):
+            raise ConfigError(f"ferry.beta_{side}", f"the walls through ferry.quay_{side} enclose no water (every "
+                                                    f"direction leads into a wall); wall angles must lie within "
+                                                    f"less than 180 deg of one another, got {show_value(f[f'beta_{side}'])}")
 
     preset = cfg["vessel"]["preset"]
     L, mass, model_scale = _vessel_facts(preset)

@@ -42,6 +42,8 @@ def test_ferry_keys_are_declared_once_in_the_schema():
     cfg = scenario.load("ferry_shuttle", {"ferry.waypoints": [[3, 7], [30, 11]]})
     with pytest.raises(ConfigError, match=r"ferry.waypoints\[1\].*infinite"):
         ferry.FerryPlan.from_config(cfg)
+    with pytest.raises(ConfigError, match="ferry.beta_a: the walls through ferry.quay_a enclose no water"):
+        scenario.load("ferry_shuttle", {"ferry.beta_a": [0, 180]})
     # a wall given twice (its contact equations were singular: LinAlgError as an internal error)
     with pytest.raises(ConfigError, match="ferry.beta_a: walls 0 and 1 are one wall"):
         ferry.FerryPlan.from_config(scenario.load("ferry_shuttle", {"ferry.beta_a": [0, 0]}))
