@@ -240,6 +240,8 @@ def scenario_path(name_or_path):
             if p.is_dir():
                 raise ConfigError("scenario", f"{_cut(s)} is a folder; give a TOML file or a scenario name")
             if not p.is_file():
+                if p.exists():                 # a device, a pipe, a socket (e.g. a link to /dev/zero)
+                    raise ConfigError("scenario", f"{_cut(s)} is not a regular file; give a TOML file")
                 raise ConfigError("scenario", f"no such file: {_cut(s)}")
         except OSError as exc:
             raise ConfigError("scenario", f"cannot read {_cut(s)}: {exc.strerror or exc}") from None

@@ -1,6 +1,7 @@
 """The docking command line: contracts of docs/design.md §6."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -86,6 +87,8 @@ def _files(tmp_path):
     (tmp_path / "folder.toml").mkdir()
     (tmp_path / "afile").write_text("x")
     (tmp_path / "deep.toml").write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    if os.path.exists(os.devnull):
+        (tmp_path / "device.toml").symlink_to(os.devnull)      # not a regular file
 
 
 CORPUS = [
@@ -100,6 +103,7 @@ CORPUS = [
     (["run", "{t}/folder.toml"], "scenario: {t}/folder.toml is a folder"),
     (["run", "{t}"], "scenario: {t} is a folder"),
     (["run", "{t}/missing.toml"], "scenario: no such file"),
+    (["run", "{t}/device.toml"], "device.toml is not a regular file"),
     (["run", "s1_unb1_reset05", "--plot", "{t}/fig.xyz"], "--plot: unknown format '.xyz'"),
     (["run", "s1_unb1_reset05", "--plot", ""], "--plot: needs a file name"),
     (["run", "s1_unb1_reset05", "--plot", "{t}/afile/fig.png"], "--plot: cannot create"),
