@@ -67,6 +67,17 @@ def import_reference(name, key="entry"):
     return obj
 
 
+def _same(a, b):
+    """Whether two entries are one registration (the same object, or equal: a frozen dataclass
+    made again from the same parts, e.g. a notebook cell that registers a Controller twice)."""
+    if a is b:
+        return True
+    try:
+        return bool(a == b)
+    except Exception:                   # an entry whose == is not a truth value (arrays, ...)
+        return False
+
+
 class Registry:
     """A named set of strategy objects of one kind.
 
@@ -91,6 +102,7 @@ class Registry:
         self._entries = {}
         self._loaded = False
         self._loading = False
+        self._early = {}               # names registered before the built-ins loaded: their replace flag
 
     def _load(self):
         if self._loaded or self._loading:
@@ -115,7 +127,18 @@ class Registry:
         if not isinstance(name, str) or not name or not name.replace("_", "").replace("-", "").isalnum():
             raise ValueError(f"{self.kind} name must be a non-empty word of letters, digits, '_' "
                              f"or '-', got {name!r}")
-        if name in self._entries and not replace and self._entries[name] is not entry:
+        if self._loading:
+            # a built-in (or an entry point) registers itself: an entry the user registered under
+            # this name before first use stays if it was registered with replace=True
+            early = self._early.pop(name, None)
+            if early is not None:
+                if early:
+                    return entry
+                raise ValueError(f"{self.kind} {name!r} is a built-in; register yours with replace=True to "
+                                 f"overwrite it, or under another name")
+        elif not self._loaded:
+            self._early[name] = bool(replace)      # checked against the built-ins when they load
+        if name in self._entries and not replace and not _same(self._entries[name], entry):
             raise ValueError(f"{self.kind} {name!r} is registered already; pass replace=True to "
                              f"overwrite it")
         self._entries[name] = entry
@@ -145,11 +168,13 @@ class Registry:
                                f"'package.module:attribute' reference, got {name!r}")
 
     def names(self):
-        """The registered names, in registration order (built-ins first)."""
+        """The registered names, in registration order (the built-ins first, unless an entry was
+        registered before they loaded)."""
         self._load()
         return tuple(self._entries)
 
     def items(self):
+        """``(name, entry)`` pairs in the order of :meth:`names`."""
         self._load()
         return tuple(self._entries.items())
 

@@ -309,3 +309,55 @@ def test_quasi_static_envelope_of_another_controller_says_to_pass_quasi_false(tm
     with pytest.raises(AttributeError, match="pass quasi=False"):
         envelope("s2_unb1_reset05", [45], methods, speeds=(0.0, 1.0), tol=1.0, db=tmp_path / "e.db", workers=0,
                  check_below=0)
+
+
+def _fresh_python(code):
+    import os
+    import subprocess
+    import sys
+    import textwrap
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    out = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True,
+                         cwd=root, env={**os.environ, "PYTHONPATH": str(root)})
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]
+
+
+def test_registering_a_builtin_name_before_first_use_and_twice():
+    # before the built-ins load: with replace=True it stays, and every run works (a ValueError
+    # from inside the built-in module's import broke every run)
+    _fresh_python("""
+        from docking import registry
+        from docking.contact import ContactModel
+        class Mine(ContactModel):
+            name = "rigid"
+        mine = Mine()
+        registry.CONTACT_MODELS.register("rigid", mine, replace=True)
+        import docking
+        docking.run("s1_unb1_reset05", {"sim.t_end": 5.0})
+        assert registry.CONTACT_MODELS.get("rigid") is mine
+        assert set(registry.CONTACT_MODELS.names()) == {"step", "rigid", "fender", "hull"}
+        print("ok")
+    """)
+    # without replace=True it is refused, saying it is a built-in
+    _fresh_python("""
+        from docking import registry
+        registry.VESSELS.register("psv", object())
+        try:
+            registry.VESSELS.get("cs3")
+        except ValueError as exc:
+            assert "vessel preset 'psv' is a built-in; register yours with replace=True" in str(exc), exc
+        else:
+            raise AssertionError("not refused")
+        print("ok")
+    """)
+    # a notebook cell run twice: the same registration again is no conflict
+    def factory(config, plant):
+        return None
+    try:
+        docking.register_controller("twice_ctrl", factory)
+        docking.register_controller("twice_ctrl", factory)
+        with pytest.raises(ValueError, match="registered already"):
+            docking.register_controller("twice_ctrl", lambda config, plant: None)
+    finally:
+        registry.CONTROLLERS.unregister("twice_ctrl")
