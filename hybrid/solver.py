@@ -965,9 +965,11 @@ class _Run:
         lo, hi = a[0], c[0]
         if not hi > lo:
             return None
-        res = minimize_scalar(gfun, bounds=(lo, hi), method="bounded",
+        # over the time since lo, not t itself: the bounded search's tolerance grows with |x|
+        # (sqrt(eps) |x|), which at t = 1e5 s was 1.5 ms and lost thin sets a shift of t would keep
+        res = minimize_scalar(lambda u: gfun(lo + u), bounds=(0.0, hi - lo), method="bounded",
                               options={"xatol": max(4 * _EPS * max(abs(lo), abs(hi)), 1e-10 * (hi - lo))})
-        tm = float(res.x)
+        tm = min(max(lo + float(res.x), lo), hi)
         vm = gfun(tm)
         if b[1] < vm:
             tm, vm = t_mid, b[1]

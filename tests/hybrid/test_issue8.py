@@ -209,6 +209,15 @@ class TestGrazing:
         assert sol.jump_count == 1 and sol.jump_times[0] == pytest.approx(1.0, abs=1e-12)
         check_solution(sol, H)
 
+    @pytest.mark.parametrize("t0", [0.0, 1e3, 1e5])
+    def test_a_thin_set_is_found_whatever_the_start_time(self, t0):
+        # a set 1e-7 wide in x (and in t): the bounded search over t itself had a tolerance of
+        # sqrt(eps) |t| (1.5 ms at t = 1e5 s), so the same system shifted in time missed it
+        H = HybridSystem(lambda x: np.array([1.0]), lambda x: np.array([-1000.0]),
+                         jump_set=Sublevel(lambda x: 5.0 - x[0]) & Sublevel(lambda x: x[0] - 5.0 - 1e-7))
+        sol = solve(H, [0.0], (t0, t0 + 10.0), j_max=1)
+        assert sol.jump_count == 1 and sol.jump_times[0] - t0 == pytest.approx(5.0, abs=1e-6)
+
     def test_near_miss_is_not_a_jump(self):
         H = HybridSystem(lambda x: np.array([2 - 2 * x[1], 1.0]), lambda x: np.array([x[0], x[1] + 10]),
                          flow_set=everywhere, jump_set=Superlevel(lambda x: x[0] - 1.001))
