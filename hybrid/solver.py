@@ -720,6 +720,13 @@ class _Run:
         return TerminationCause.STOPPED, f"the stop condition held at t={t:.17g}, j={j}"
 
     # -- one flow ----------------------------------------------------------------
+    def _nan_guard(self, which, t, y, x_start, j, ti, yi):
+        """NONFINITE for a guard of ``which`` that returned NaN at the sample (ti, yi) of a step;
+        the run ends at the step's start (t, y), the last state known to be in C."""
+        return self._end("nonfinite", t, y, x_start, j,
+                         f"the {which} guard returned nan at t={float(ti)!r}, x={np.asarray(yi).tolist()}; "
+                         f"the run ends at the step's start")
+
     def _end(self, kind, t, y, x_start, j, detail):
         """(_F_END, t, x, (cause, message)) for a flow that ended numerically."""
         y = np.asarray(y, dtype=float)
@@ -885,11 +892,19 @@ class _Run:
                         pts = ((t_new, y_new),)
                     t_prev = t_old
                     for (ti, yi) in pts:
-                        c_cross = check_c and hc(yi, ti, j) > 0.0
+                        if check_c:
+                            vc = hc(yi, ti, j)
+                            if vc != vc:           # NaN: neither in C nor out of it; never flow on
+                                return self._nan_guard("flow_set", t_old, seg_x[-1], x0, j, ti, yi)
+                            c_cross = vc > 0.0
+                        else:
+                            c_cross = False
                         d_cross = False
                         te = None
                         if check_d:
                             vd = hd(yi, ti, j)
+                            if vd != vd:
+                                return self._nan_guard("jump_set", t_old, seg_x[-1], x0, j, ti, yi)
                             vd_at_prev, vd_prev = vd_prev, vd
                             if d_outside:
                                 if vd <= 0.0:

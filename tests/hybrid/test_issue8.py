@@ -447,3 +447,18 @@ def test_nan_trial_state_inside_a_step_ends_the_run():
     H = HybridSystem(lambda x: np.array([1e300 * (1.0 + x[0] ** 2)]), lambda x: x)
     sol = solve(H, [0.0], (0.0, 1.0))
     assert sol.termination in (TC.NONFINITE, TC.BLOWUP, TC.STALL), sol.message
+
+
+@pytest.mark.parametrize("which", ["jump_set", "flow_set"])
+def test_a_guard_that_returns_nan_during_a_flow_ends_nonfinite_naming_it(which):
+    # NaN compared false both ways: the flow went on as if inside, and D was crossed unseen
+    nan_after = lambda g: (lambda x: np.nan if x[0] > 0.5 else g(x))     # noqa: E731
+    if which == "jump_set":
+        H = HybridSystem(lambda x: np.array([1.0]), lambda x: x - 10,
+                         jump_set=Sublevel(nan_after(lambda x: 2.0 - x[0])))
+    else:
+        H = HybridSystem(lambda x: np.array([1.0]), lambda x: x - 10,
+                         flow_set=Sublevel(nan_after(lambda x: x[0] - 2.0)), jump_set=Sublevel(lambda x: 5 - x[0]))
+    sol = solve(H, [0.0], (0.0, 5.0))
+    assert sol.termination is TC.NONFINITE and sol.jump_count == 0
+    assert f"the {which} guard returned nan at t=" in sol.message and sol.t_final <= 0.5
