@@ -205,6 +205,25 @@ class FlowSegment:
         return ts, interps, [None] * len(interps), float(self.t[0]), float(self.t[-1])
 
 
+def _check_domain(t, j_in, j):
+    """ValueError unless (t, j) samples a hybrid time domain: t finite and non-decreasing, j whole
+    numbers, each step of j 0 or 1, and a step of 1 (a jump) at one t."""
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"t must be finite; sample {int(np.argmin(np.isfinite(t)))} is "
+                         f"{float(t[~np.isfinite(t)][0])!r}")
+    if j_in.dtype.kind not in "iub" and not np.array_equal(j_in, j):
+        raise ValueError("j must hold whole numbers (the jump counter)")
+    if t.size < 2:
+        return
+    dt, dj = np.diff(t), np.diff(j)
+    for bad, what in ((dt < 0, "t decreases"), ((dj != 0) & (dj != 1), "j must stay or rise by 1"),
+                      ((dj == 1) & (dt != 0), "a jump (j + 1) must be two samples at one t")):
+        if bad.any():
+            k = int(np.argmax(bad)) + 1
+            raise ValueError(f"not a hybrid time domain: {what} at sample {k} "
+                             f"(t {float(t[k - 1])!r} -> {float(t[k])!r}, j {int(j[k - 1])} -> {int(j[k])})")
+
+
 class HybridSolution:
     """A solution of a hybrid system on a hybrid time domain.
 
@@ -247,7 +266,8 @@ class HybridSolution:
     def __init__(self, t, j, x, termination=TerminationCause.T_END, message="", segments=None, state_names=None,
                  nfev=0, nsteps=0, *, jump_labels=None, state_units=None, time_unit=None, zeno_time=None):
         t = np.asarray(t, dtype=float)
-        j = np.asarray(j, dtype=int)
+        j_in = np.asarray(j)
+        j = j_in.astype(int)
         x = np.asarray(x, dtype=float)
         if x.ndim == 1:
             x = x.reshape(-1, 1)
@@ -258,6 +278,7 @@ class HybridSolution:
         if t.size == 0:
             raise ValueError("a hybrid solution needs at least one sample")
         if segments is None:
+            _check_domain(t, j_in, j)
             segments = _cut_segments(t, j, x)
         object.__setattr__(self, "t", _frozen(t))
         object.__setattr__(self, "j", _frozen(j))

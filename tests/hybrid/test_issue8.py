@@ -2,6 +2,7 @@
 shifts of time and the horizon, grazing contacts, and HyEQ's hybrid time domain."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -247,6 +248,15 @@ class TestTimeDomain:
         # the same from a plain (x, t, j)
         plain = solve(H, first.x_final, (first.t_final, 3.0), j0=first.j_final, **kw)
         assert plain.j_final == whole.j_final
+
+    @pytest.mark.parametrize("t, j, what", [([0, 2, 1], [0, 0, 0], "t decreases at sample 2"),
+                                            ([0, 1, 2], [0, 0, 1], "a jump (j + 1) must be two samples at one t"),
+                                            ([0, 1, 1], [0, 0, 2], "j must stay or rise by 1"),
+                                            ([0, 1, 1], [0, 0, 0.5], "j must hold whole numbers"),
+                                            ([0, float("nan"), 1], [0, 0, 0], "t must be finite")])
+    def test_arrays_that_are_no_hybrid_time_domain_are_refused(self, t, j, what):
+        with pytest.raises(ValueError, match=re.escape(what)):
+            HybridSolution.from_arrays(t, j, [[0.0], [1.0], [2.0]])
 
     def test_solution_from_arrays(self):
         t = [0.0, 1.0, 1.0, 1.5, 1.5, 1.5, 4.0]
