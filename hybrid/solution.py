@@ -402,8 +402,13 @@ class HybridSolution:
         """State at hybrid time ``(t, j)``.
 
         If ``j`` is omitted, the latest ``j`` whose flow interval contains ``t``
-        is used (the state after all jumps at ``t``).
+        is used (the state after all jumps at ``t``). ``t`` may be a sequence of times:
+        the states are then the rows of an array ``(len(t), n)`` (each time looked up alone).
         """
+        if np.ndim(t) > 0:
+            ts = np.asarray(t, dtype=float).ravel()
+            return np.array([self.interpolate(float(tk), j) for tk in ts]).reshape(ts.size, -1)
+        t = float(t)
         if j is None:
             candidates = [s for s in self.segments if s.t_start <= t <= s.t_end]
             if not candidates:

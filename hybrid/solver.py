@@ -240,6 +240,8 @@ def _check_span(t_span, j_max, j0):
         raise ValueError("t_span=(t0, inf) needs a finite j_max (with both infinite the run need not end)")
     if not _is_int(j0):
         raise TypeError(f"j0 must be an integer (the jump counter of x0), got {j0!r}")
+    if j0 < 0:
+        raise ValueError(f"j0 must be >= 0 (a hybrid time domain's j is a natural number), got {j0!r}")
     return t0, tf
 
 
@@ -773,15 +775,18 @@ class _Run:
                 raise _NonFinite(t, y.copy(), "the ODE solver's trial time or state became non-finite "
                                               f"(t={float(t)!r})")
             try:
-                out = f(y, t, j)
+                res = f(y, t, j)
             except Exception as exc:  # noqa: BLE001 - the user's exception, with a note
                 raise _note(exc, "flow_map", t, j, y)
             try:
-                out = np.asarray(out, dtype=float)
+                out = np.asarray(res, dtype=float)
             except (TypeError, ValueError):
                 raise TypeError(f"flow_map must return an array of {shape[0]} numbers; at t={float(t)!r}, j={j}, "
-                                f"x={y.tolist()} it returned {type(out).__name__} {out!r:.80}") from None
+                                f"x={y.tolist()} it returned {type(res).__name__} {res!r:.80}") from None
             if out.shape != shape:
+                if res is None:                  # asarray(None) is a 0-d nan
+                    raise TypeError(f"flow_map must return an array of {shape[0]} numbers; at t={float(t)!r}, "
+                                    f"j={j}, x={y.tolist()} it returned None (a missing return?)")
                 raise ValueError(f"flow_map returned shape {out.shape} at t={float(t)!r}, j={j}, x={y.tolist()}; "
                                  f"expected {shape} (the output shape must not change during a run)")
             # _finite's first test inline (a call less per check)

@@ -131,6 +131,8 @@ class HybridSystem:
 
     def check_state(self, x0, what="x0"):
         """Validate an initial state against the system's dimension; return it as a float array."""
+        if x0 is None:                      # np.array(None, float) is nan: say what is wrong
+            raise ValueError(f"{what} must be a sequence of numbers, got None")
         try:
             x = np.array(x0, dtype=float)
         except (TypeError, ValueError):
@@ -234,5 +236,8 @@ def _as_state(value, n, what, t, j, x):
         raise TypeError(f"{what} must return an array of {n} numbers; at t={t!r}, j={j}, x={np.asarray(x).tolist()} "
                         f"it returned {type(value).__name__} {value!r:.80}") from None
     if out.shape != (n,):
+        if value is None:                       # asarray(None) is a 0-d nan
+            raise TypeError(f"{what} must return an array of {n} numbers; at t={t!r}, j={j}, "
+                            f"x={np.asarray(x).tolist()} it returned None (a missing return?)")
         raise ValueError(f"{what} returned shape {out.shape} at t={t!r}, j={j}; expected ({n},)")
     return out

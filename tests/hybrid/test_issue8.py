@@ -258,6 +258,12 @@ class TestTimeDomain:
         with pytest.raises(ValueError, match=re.escape(what)):
             HybridSolution.from_arrays(t, j, [[0.0], [1.0], [2.0]])
 
+    def test_interpolate_takes_a_sequence_of_times(self):
+        sol = solve(bouncing_ball.system(lam=0.8), [1.0, 0.0], (0.0, 2.0))
+        got = sol.interpolate([0.2, 0.5, 1.0])
+        assert got.shape == (3, 2)
+        assert all(np.array_equal(got[k], sol.interpolate(tk)) for k, tk in enumerate([0.2, 0.5, 1.0]))
+
     def test_solution_from_arrays(self):
         t = [0.0, 1.0, 1.0, 1.5, 1.5, 1.5, 4.0]
         j = [0, 0, 1, 1, 2, 3, 3]
@@ -472,3 +478,14 @@ def test_a_guard_that_returns_nan_during_a_flow_ends_nonfinite_naming_it(which):
     sol = solve(H, [0.0], (0.0, 5.0))
     assert sol.termination is TC.NONFINITE and sol.jump_count == 0
     assert f"the {which} guard returned nan at t=" in sol.message and sol.t_final <= 0.5
+
+
+def test_clear_errors_for_none_state_none_return_and_negative_j0():
+    H = HybridSystem(lambda x: None, lambda x: x, jump_set=Sublevel(lambda x: 1 - x[0]))
+    with pytest.raises(TypeError, match="flow_map must return an array of 1 numbers.*returned None"):
+        solve(H, [0.0], (0.0, 1.0))
+    G = HybridSystem(lambda x: np.array([1.0]), lambda x: x, jump_set=Sublevel(lambda x: 1 - x[0]))
+    with pytest.raises(ValueError, match="x0 must be a sequence of numbers, got None"):
+        solve(G, None, (0.0, 1.0))
+    with pytest.raises(ValueError, match="j0 must be >= 0"):
+        solve(G, [0.0], (0.0, 1.0), j0=-1)
