@@ -289,7 +289,8 @@ def solve(system, x0, t_span, j_max=10**6, *, j0=0, priority="jump", method="RK4
         Initial state. A :class:`HybridSolution` continues that solution from its last point
         ``(x, t, j)``: ``t0`` and ``j0`` are taken from it (``t_span`` may then be just
         ``t_end``), and a jump it ended with counts for half-open triggering, so the
-        continued arc is the arc of one solve.
+        continued arc is the arc of one solve (the Zeno rules' history starts afresh, so an
+        accumulation is declared some jumps later: docs/hybrid.md, *Known limits*).
     t_span : (float, float)
         ``(t0, t_end)`` in the system's time unit; ``t_end`` may be ``inf`` if ``j_max`` is
         finite (HyEQ ``tspan``).
