@@ -148,7 +148,7 @@ def run(scenario_name, overrides=None, *, controller=None, stop_when=None, **sol
     docking.errors.ConfigError
         For a bad scenario, key or value.
     """
-    overrides = dict(overrides or {})
+    overrides = scenario.check_overrides(overrides)
     spec = None
     if isinstance(controller, str):
         overrides["control.controller"] = controller

@@ -67,6 +67,10 @@ def import_reference(name, key="entry"):
     return obj
 
 
+def _article(noun):
+    return "an" if noun[:1].lower() in "aeiou" else "a"
+
+
 def _same(a, b):
     """Whether two entries are one registration (the same object, or equal: a frozen dataclass
     made again from the same parts, e.g. a notebook cell that registers a Controller twice)."""
@@ -94,9 +98,10 @@ class Registry:
         Entry-point group scanned on first use for entries of installed packages.
     """
 
-    def __init__(self, kind, key, builtins=(), entry_point_group=None):
+    def __init__(self, kind, key, builtins=(), entry_point_group=None, entry_type=None):
         self.kind = kind
         self.key = key
+        self._entry_type = entry_type        # "module:Class" an imported reference must be an instance of
         self._builtins = tuple(builtins)
         self._group = entry_point_group
         self._entries = {}
@@ -156,7 +161,14 @@ class Registry:
             return self._entries[name]
         except (KeyError, TypeError):
             if is_reference(name):
-                return import_reference(name, self.key)
+                obj = import_reference(name, self.key)
+                if self._entry_type is not None:
+                    cls = import_reference(self._entry_type)
+                    if not isinstance(obj, cls):
+                        what = f"the class {obj.__name__}" if isinstance(obj, type) else f"a {type(obj).__name__}"
+                        raise ConfigError(self.key, f"{name!r} is {what}, not {_article(self.kind)} {self.kind} (an instance of "
+                                                    f"{cls.__module__}.{cls.__name__})")
+                return obj
             raise ConfigError(self.key, f"must be one of {', '.join(self.names())} or a "
                                         f"'package.module:attribute' reference, got {name!r}") from None
 
@@ -194,15 +206,16 @@ class Registry:
 
 #: Vessel presets: parameters, thrusters, windage, length scale and source together.
 VESSELS = Registry("vessel preset", "vessel.preset", builtins=("docking.presets",),
-                   entry_point_group="docking.vessels")
+                   entry_point_group="docking.vessels", entry_type="docking.presets:VesselPreset")
 #: Quay contact models (the thesis's step force, rigid impact, fender, ...).
 CONTACT_MODELS = Registry("contact model", "quay.model", builtins=("docking.contact.step", "docking.contact.rigid", "docking.contact.fender",
                                                                      "docking.contact.hull"),
-                          entry_point_group="docking.contact_models")
+                          entry_point_group="docking.contact_models", entry_type="docking.contact:ContactModel")
 #: Unberthing methods of the thesis controller (UNB1, UNB2, ...).
 UNBERTHING_METHODS = Registry("unberthing method", "unberthing.method",
                               builtins=("docking.unberthing",),
-                              entry_point_group="docking.unberthing_methods")
+                              entry_point_group="docking.unberthing_methods",
+                              entry_type="docking.unberthing:UnberthingMethod")
 #: Controllers: :class:`docking.platform.Controller` around a factory ``(config, plant) -> HybridSubsystem``.
 CONTROLLERS = Registry("controller", "control.controller", builtins=("docking.closed_loop", "docking.ferry"),
                        entry_point_group="docking.controllers")

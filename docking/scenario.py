@@ -14,6 +14,7 @@ and radians inside the code.
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
 import math
 import os
 import tomllib
@@ -99,10 +100,22 @@ def parse_value(text):
         return text
 
 
+def check_overrides(overrides):
+    """``overrides`` as a new dict, or ConfigError naming ``overrides`` if it is not a mapping
+    (a string, a list of pairs, a number)."""
+    if overrides is None:
+        return {}
+    if not isinstance(overrides, Mapping):
+        raise ConfigError("overrides", f"must be a dict of dotted scenario keys to values "
+                                       f"({{'wind.speed': 3.0}}), got {type(overrides).__name__}")
+    return dict(overrides)
+
+
 def apply_overrides(raw, overrides):
     """Return a copy of ``raw`` with ``{dotted key: value}`` overrides applied (values may be text)."""
+    overrides = check_overrides(overrides)
     out = copy.deepcopy(raw)
-    for k, v in (overrides or {}).items():
+    for k, v in overrides.items():
         if isinstance(v, str):
             v = parse_value(v)
         set_key(out, k, v)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 import pickle
 import sys
 import time
@@ -146,6 +147,13 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
     base_id = _base_identity(base)
 
     # distinct points, in task order
+    if isinstance(tasks, (str, bytes, Mapping)) or not hasattr(tasks, "__iter__"):
+        raise ConfigError("tasks", f"must be a list of override dicts, got {type(tasks).__name__}")
+    tasks = list(tasks)
+    for i, t in enumerate(tasks):
+        if not isinstance(t, Mapping):
+            raise ConfigError(f"tasks[{i}]", f"must be a dict of dotted scenario keys to values, "
+                                            f"got {type(t).__name__} {t!r:.60}")
     tasks = [{_check_key(k): _check_value(k, v) for k, v in t.items()} for t in tasks]
     keys = [run_key(base, t, base_id=base_id) for t in tasks]
     points = {}

@@ -458,6 +458,8 @@ class Campaign:
         object.__setattr__(self, "base", base)
         if not isinstance(self.name, str) or not self.name:
             raise ConfigError("campaign.name", f"must be a non-empty string, got {_short(self.name)}")
+        if isinstance(self.axes, (Axis, str, bytes, dict)) or not hasattr(self.axes, "__iter__"):
+            raise ConfigError("campaign.axes", f"must be a list of Axis objects, got {_short(self.axes)}")
         axes = tuple(self.axes)
         for a in axes:
             if not isinstance(a, Axis):

@@ -104,10 +104,10 @@ def run_json(scenario_name, overrides=None, *, judged=None, settle=True, share_p
 
 def run(scenario_name, overrides=None, *, judged=None, settle=True, share_prefix=True):
     """Like :func:`docking.run`, with the levers; returns a :class:`docking.RunResult`."""
-    from .. import api
+    from .. import api, scenario
     stop_when = (("settled", tuple(judged)) if judged is not None else "settled") if settle else None
     if share_prefix:
-        res = _branched(scenario_name, dict(overrides or {}), stop_when)
+        res = _branched(scenario_name, scenario.check_overrides(overrides), stop_when)
         if res is not None:
             # a numerical failure too is the full run's: the branched run takes its steps (until
             # issue 12's second session a prefix clipped its last step, and a failing branched run

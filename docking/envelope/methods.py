@@ -121,12 +121,25 @@ def parse_methods(specs):
     """A comma-separated string or a sequence of specs / Methods / ``(label, overrides)``."""
     if isinstance(specs, str):
         specs = [s for s in specs.split(",") if s.strip()]
+    if isinstance(specs, Method) or (isinstance(specs, tuple) and len(specs) == 2 and isinstance(specs[1], dict)):
+        specs = [specs]                     # one method on its own
+    if not hasattr(specs, "__iter__") or isinstance(specs, dict):
+        raise ConfigError("methods", f"must be method specs (a comma-separated string or a list of specs, "
+                                     f"Methods or (label, overrides) pairs), got {type(specs).__name__}")
+    specs = list(specs)
     if not specs:
         raise ConfigError("methods", "needs at least one method spec")
     out = []
     for i, s in enumerate(specs):
-        if isinstance(s, tuple) and len(s) == 2 and isinstance(s[1], dict):
-            out.append(Method(str(s[0]), dict(s[1])))
+        if isinstance(s, tuple) and len(s) == 2:
+            if not isinstance(s[0], str) or not s[0].strip():
+                raise ConfigError(f"methods[{i}]", f"a (label, overrides) pair needs a label string, got {s[0]!r:.40}")
+            if not isinstance(s[1], dict):
+                raise ConfigError(f"methods[{i}]", f"a (label, overrides) pair needs a dict of overrides, "
+                                                   f"got {type(s[1]).__name__}")
+            out.append(Method(s[0], dict(s[1])))
+        elif isinstance(s, Method):
+            out.append(s)
         else:
             out.append(parse_method(s, f"methods[{i}]"))
     labels = [m.label for m in out]
@@ -186,8 +199,9 @@ def _parse_speeds(speeds):
             speeds = tuple(float(p) for p in speeds.split(":"))
         except ValueError:
             raise ConfigError("speeds", f"must be LO:HI in m/s, got {speeds!r}") from None
-    if len(speeds) != 2:
-        raise ConfigError("speeds", f"must be (lo, hi), got {speeds!r}")
+    if not isinstance(speeds, (tuple, list, np.ndarray)) or len(speeds) != 2 or \
+            not all(isinstance(v, (int, float, np.number)) and not isinstance(v, bool) for v in speeds):
+        raise ConfigError("speeds", f"must be (lo, hi) in m/s, two numbers, got {speeds!r:.60}")
     lo, hi = (float(v) for v in speeds)
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 <= lo < hi):
         raise ConfigError("speeds", f"must be 0 <= lo < hi, finite, got {speeds!r}")

@@ -53,16 +53,29 @@ class EnvelopeResult:
     db: str = ""
 
     def row(self, method, direction):
+        """The :class:`EnvelopeRow` of ``method`` (its label) at ``direction`` (deg, the wind's
+        "from"; an angle a whole turn away names the same direction); KeyError saying what there is."""
+        try:
+            d = float(direction)
+        except (TypeError, ValueError):
+            raise KeyError(f"direction must be a number of degrees, got {direction!r}") from None
         for r in self.rows:
-            if r.method == method and abs(r.direction_from - direction) < 1e-9:
+            if r.method == method and abs(math.remainder(r.direction_from - d, 360.0)) < 1e-9:
                 return r
-        raise KeyError((method, direction))
+        methods = list(dict.fromkeys(r.method for r in self.rows))
+        if method not in methods:
+            raise KeyError(f"no method {method!r} in this envelope; methods: {', '.join(methods)}")
+        raise KeyError(f"no direction {d:g} deg in this envelope; directions: "
+                       f"{', '.join(f'{x:g}' for x in self.directions)}")
 
     def speeds_of(self, method):
+        """The largest speed that succeeds per direction, in :attr:`directions` order."""
         return [self.row(method, d).speed for d in self.directions]
 
     @property
     def violations(self):
+        """``(method, direction, (speed, success fraction, failed criterion))`` of every
+        monotonicity check that failed."""
         return [(r.method, r.direction_from, v) for r in self.rows for v in r.violations]
 
     def comparisons(self):

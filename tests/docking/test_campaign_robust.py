@@ -441,6 +441,21 @@ def test_a_database_made_before_failed_criterion_gets_the_column_when_written(tm
     assert [r["failed_criterion"] for r in rows] == [None, None, "aborted"]
 
 
+def test_python_api_bad_task_lists_and_overrides_are_config_errors(tmp_path):
+    import docking
+    kw = dict(base=BASE, run_fn=fake_run, workers=0, progress=False)
+    for tasks, field in [([5], "tasks[0]"), (["wind.speed=1"], "tasks[0]"), ({"wind.speed": 1.0}, "tasks"),
+                         (None, "tasks")]:
+        with pytest.raises(ConfigError) as e:
+            run_tasks(tasks, tmp_path / "t.db", **kw)
+        assert e.value.field == field
+    with pytest.raises(ConfigError, match="campaign.axes: must be a list of Axis objects"):
+        Campaign(BASE, axes=Axis.grid("wind.speed", [1.0]))
+    for overrides in ("wind.speed=3", 5, [("wind.speed", 3.0)]):
+        with pytest.raises(ConfigError, match="overrides: must be a dict of dotted scenario keys"):
+            docking.run(BASE, overrides)
+
+
 def test_report_bins_a_sampled_axis(tmp_path):
     c = Campaign(BASE, axes=[Axis.uniform("wind.speed", 0.0, 6.0, n=60, seed=3)])
     run_campaign(c, tmp_path / "u.db", run_fn=fake_run, workers=0, progress=False)

@@ -246,6 +246,23 @@ def test_refused_before_any_run(tmp_path):
             parse_directions(d)
 
 
+def test_python_api_bad_types_are_config_errors_and_row_lookups_say_what_there_is(tmp_path):
+    kw = dict(db=tmp_path / "e.db", workers=0, run_fn=fake_run, quasi=False)
+    for methods, field in [(5, "methods"), ([("x", 5)], "methods[0]"), ([(5, {})], "methods[0]")]:
+        with pytest.raises(ConfigError) as e:
+            envelope(BASE, [0], methods, **kw)
+        assert e.value.field == field
+    for speeds in (4, ("0", "4"), (0, 4, 8)):
+        with pytest.raises(ConfigError, match="speeds: must be"):
+            envelope(BASE, [0], "UNB1:0.5", speeds=speeds, **kw)
+    res = envelope(BASE, [0, 180], "UNB1:0.5", speeds=(0, 4), tol=2.0, check_below=0, **kw)
+    assert res.row("UNB1:0.5", 180) is res.row("UNB1:0.5", -180) is res.row("UNB1:0.5", 540)
+    with pytest.raises(KeyError, match="no direction 90 deg in this envelope; directions: 0, 180"):
+        res.row("UNB1:0.5", 90)
+    with pytest.raises(KeyError, match="no method 'UNB2' in this envelope; methods: UNB1:0.5"):
+        res.row("UNB2", 0)
+
+
 def test_cli_writes_png_csv_md(tmp_path, capsys):
     out = tmp_path / "env"
     rc = cli.main(["envelope", BASE, "--methods", "UNB2:SW1", "--directions", "0,200", "--speeds", "0:3",

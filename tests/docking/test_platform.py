@@ -311,6 +311,17 @@ def test_quasi_static_envelope_of_another_controller_says_to_pass_quasi_false(tm
                  check_below=0)
 
 
+def test_a_reference_to_the_wrong_kind_of_object_names_the_key():
+    for ov, needle in [({"quay.model": "docking.contact.rigid:RigidContact"},
+                        "quay.model: 'docking.contact.rigid:RigidContact' is the class RigidContact, not a contact model"),
+                       ({"unberthing.method": "math:pi"}, "unberthing.method: 'math:pi' is a float, not an unberthing method"),
+                       ({"vessel.preset": "docking.presets:VesselPreset"}, "is the class VesselPreset, not a vessel preset")]:
+        with pytest.raises(ConfigError) as e:
+            docking.run("s1_unb1_reset05", {**ov, "sim.t_end": 5.0})
+        assert needle in str(e.value)
+    docking.run("s1_unb1_reset05", {"quay.model": "docking.contact.rigid:RIGID", "sim.t_end": 5.0})   # an instance
+
+
 def _fresh_python(code):
     import os
     import subprocess
