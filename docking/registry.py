@@ -37,6 +37,7 @@ reaches them.
 from __future__ import annotations
 
 import importlib
+import sys
 from importlib import metadata
 
 from .errors import ConfigError
@@ -108,6 +109,7 @@ class Registry:
         self._loaded = False
         self._loading = False
         self._early = {}               # names registered before the built-ins loaded: their replace flag
+        self._portable = set()         # names a fresh process registers too (built-ins, entry points)
 
     def _load(self):
         if self._loaded or self._loading:
@@ -147,7 +149,28 @@ class Registry:
             raise ValueError(f"{self.kind} {name!r} is registered already; pass replace=True to "
                              f"overwrite it")
         self._entries[name] = entry
+        if self._loading or self._from_builtin_module():
+            self._portable.add(name)               # a fresh process (a campaign worker) has it too
+        else:
+            self._portable.discard(name)
         return entry
+
+    def _from_builtin_module(self):
+        """Whether the registering call runs in the module-level code of one of the built-in
+        modules (their import registers them in every process)."""
+        f = sys._getframe(2)
+        while f is not None:
+            if f.f_code.co_name == "<module>" and f.f_globals.get("__name__") in self._builtins:
+                return True
+            f = f.f_back
+        return False
+
+    def is_local(self, name):
+        """Whether ``name`` was registered by this process's own code (a script, a notebook): a
+        spawned worker process, which imports only the built-ins and entry points, does not know
+        it (name the entry by a ``"module:attribute"`` reference there)."""
+        self._load()
+        return isinstance(name, str) and name in self._entries and name not in self._portable
 
     def unregister(self, name):
         """Remove ``name`` (for tests and notebooks that register temporary entries)."""

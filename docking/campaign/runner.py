@@ -62,7 +62,23 @@ def _fn_name(fn):
 
 def _default_validate(base, overrides):
     from docking.scenario import load
-    load(base, overrides)
+    return load(base, overrides)
+
+
+def _check_portable(cfg):
+    """ConfigError if ``cfg`` names an entry registered by this process's own code (a script's
+    ``register_controller``): campaign workers are separate processes that never ran it, and
+    every run would fail there."""
+    from docking import registry as R
+    for reg, (table, key) in ((R.VESSELS, ("vessel", "preset")), (R.CONTACT_MODELS, ("quay", "model")),
+                              (R.UNBERTHING_METHODS, ("unberthing", "method")),
+                              (R.CONTROLLERS, ("control", "controller"))):
+        name = cfg.get(table, {}).get(key)
+        if reg.is_local(name):
+            raise ConfigError(reg.key, f"{name!r} is registered in this process only, and campaign workers "
+                                       f"are processes of their own: name it by a 'package.module:attribute' "
+                                       f"reference (docs/own-controller.md, Campaigns and envelopes), or run "
+                                       f"in-process (workers=0)")
 
 
 def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, dask_local=None,
@@ -184,8 +200,11 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
             return [(k, t) for k, t in batch if k in mine]
 
         if validate and todo:
+            in_process = workers == 0 and scheduler is None and dask_local is None and executor is None
             for _, t in todo:
-                validate(base, t)
+                cfg = validate(base, t)
+                if validate is _default_validate and not in_process:
+                    _check_portable(cfg)
         counts = Counter()
         fn_name = _fn_name(run_fn)
         external = progress is not None and not isinstance(progress, bool) and hasattr(progress, "update")

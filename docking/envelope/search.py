@@ -224,7 +224,7 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
     if bound > max_runs:
         raise ConfigError("max_runs", f"the envelope may need up to {bound:,} runs, more than the limit "
                                       f"{max_runs:,}; give max_runs={bound} (--max-runs {bound}) to run it anyway")
-    from ..campaign.runner import check_executor
+    from ..campaign.runner import _check_portable, check_executor
     check_executor(workers, scheduler, dask_local)
     defaults, forced = operation_overrides(op, base)
     fixed = dict(fixed or {})
@@ -247,11 +247,14 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
                 raise ConfigError("speeds", f"the top of the range, {hi:g} m/s: {exc.problem}") from None
             raise
     per_method = {}
+    in_process = workers == 0 and scheduler is None and dask_local is None
     for m in meths:
         ov = {**defaults, **fixed, **m.overrides, **forced}
         if validate:
             try:
-                load(base, ov)                      # bad keys/values fail here, once
+                cfg = load(base, ov)                # bad keys/values fail here, once
+                if not in_process:
+                    _check_portable(cfg)            # a script's registration: unknown to the workers
             except ConfigError as exc:
                 raise ConfigError(f"methods[{m.label}].{exc.field}", exc.problem) from None
         per_method[m.label] = ov

@@ -372,3 +372,22 @@ def test_registering_a_builtin_name_before_first_use_and_twice():
             docking.register_controller("twice_ctrl", lambda config, plant: None)
     finally:
         registry.CONTROLLERS.unregister("twice_ctrl")
+
+
+def test_a_name_registered_by_a_script_is_refused_for_campaign_workers_before_any_run(tmp_path):
+    # spawned workers never run the script's registration: every run failed there
+    from docking.examples.push_off import PUSH_OFF
+    docking.register_controller("script_ctrl", PUSH_OFF)
+    try:
+        assert registry.CONTROLLERS.is_local("script_ctrl") and not registry.CONTROLLERS.is_local("thesis")
+        task = [{"control.controller": "script_ctrl", "sim.t_end": 5.0}]
+        with pytest.raises(ConfigError, match="control.controller: 'script_ctrl' is registered in this process only"):
+            run_tasks(task, tmp_path / "w.db", base="s2_unb1_reset05", workers=1, progress=False)
+        assert not (tmp_path / "w.db").exists() or not load_results(tmp_path / "w.db")
+        with pytest.raises(ConfigError, match=r"methods\[own\].control.controller: 'script_ctrl' is registered"):
+            envelope("s2_unb1_reset05", [0], [("own", {"control.controller": "script_ctrl"})],
+                     db=tmp_path / "e.db", workers=1, quasi=False)
+        s = run_tasks(task, tmp_path / "p.db", base="s2_unb1_reset05", workers=0, progress=False)
+        assert s.done == 1 and s.errored == 0                 # in-process: the registration is there
+    finally:
+        registry.CONTROLLERS.unregister("script_ctrl")
