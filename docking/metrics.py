@@ -77,11 +77,14 @@ __all__ = ["CRITERIA", "compute", "evaluate", "wall_label"]
 #: The success criteria, in the order :func:`evaluate` checks them (it reports the first that
 #: fails). ``aborted`` fails a run whose unberthing the supervisor aborted (issue 10); it is checked
 #: after ``departed`` and before the criteria of the departure, which an aborted run does not reach.
-CRITERIA = ("termination", "quay_held", "berthed", "max_impact_speed", "max_bounce", "departed", "aborted", "clear_within",
-            "no_recontact", "max_final_error")
+#: ``quay_held`` fails a run more than its contact model's give-way depth past a wall
+#: (:meth:`docking.contact.ContactModel.gives_way`: the step model's bounded force was exceeded).
+CRITERIA = ("termination", "quay_held", "berthed", "max_impact_speed", "max_bounce", "departed", "aborted",
+            "clear_within", "no_recontact", "max_final_error")
 
 
 def wall_label(wall):
+    """A wall in words for messages: ``wall through (N, E) at beta deg``."""
     return f"wall through ({wall.point[0]:g}, {wall.point[1]:g}) at {math.degrees(wall.beta):g} deg"
 
 

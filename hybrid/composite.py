@@ -860,6 +860,7 @@ class CompositeSystem(HybridSystem):
         return self._counters[self._index(name)]
 
     def subsystem(self, name):
+        """The :class:`HybridSubsystem` named ``name``."""
         return self.subsystems[self._index(name)]
 
     def initial_state(self, states=None, /, **by_name):

@@ -124,10 +124,12 @@ class FlowSegment:
 
     @property
     def t_start(self):
+        """Start time of the flow interval."""
         return float(self.t[0])
 
     @property
     def t_end(self):
+        """End time of the flow interval."""
         return float(self.t[-1])
 
     @property
@@ -358,19 +360,23 @@ class HybridSolution:
 
     @property
     def total_flow_time(self):
+        """Time from the first sample to the last (jumps take none)."""
         return float(self.t[-1] - self.t[0])
 
     # -- ends --------------------------------------------------------------------------
     @property
     def t_final(self):
+        """Time of the last sample."""
         return float(self.t[-1])
 
     @property
     def j_final(self):
+        """Jump counter of the last sample."""
         return int(self.j[-1])
 
     @property
     def x_final(self):
+        """State of the last sample (after any jump at the end)."""
         return self.x[-1]
 
     @property

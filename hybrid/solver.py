@@ -88,7 +88,9 @@ from .system import HybridSystem, _as_state, _real, check_functions
 
 __all__ = ["solve", "METHODS", "PRIORITIES", "Priority", "check_functions"]
 
+#: The ODE methods ``solve(method=)`` takes by name (scipy.integrate's), or give an OdeSolver subclass.
 METHODS = {"RK23": RK23, "RK45": RK45, "DOP853": DOP853, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
+#: Where C and D overlap: jump first (HyEQ rule 1), flow first (rule 2), or either at random (rule 3).
 PRIORITIES = ("jump", "flow", "random")
 
 

@@ -147,6 +147,8 @@ class CampaignReport:
         return "\n".join(L)
 
     def to_markdown(self, path=None):
+        """The report as Markdown (a heading, the failure causes, the map and metric tables);
+        written to ``path`` if given; returns the text."""
         st = ", ".join(f"{self.status.get(k, 0)} {k}" for k in ("ok", "failed", "error"))
         L = [f"# Campaign `{self.name}`", "", f"{self.runs} runs: {st}.", ""]
         if self.causes:

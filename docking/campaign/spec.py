@@ -347,6 +347,7 @@ class Axis:
 
     # TOML/dict form ---------------------------------------------------------------------
     def to_dict(self):
+        """The axis as a ``[[axis]]`` table of a campaign file (the inverse of :meth:`from_dict`)."""
         d = {"key": self.key}
         if isinstance(self.spec, range):
             d["range"] = [self.spec.start, self.spec.stop, self.spec.step]
@@ -541,6 +542,7 @@ class Campaign:
 
     # TOML/dict form ---------------------------------------------------------------------
     def to_dict(self):
+        """The campaign as the tables of a campaign file (what :meth:`to_toml` writes)."""
         c = {"name": self.name, "base": self.base}
         if self.description:
             c["description"] = self.description

@@ -88,15 +88,20 @@ class ContactModel:
         """Validate and store the model's parameters on ``quay``."""
 
     def wall_flow(self, quay, i, z, N, E, cp, sp, u, v, r, zdot):
+        """Wall ``i``'s contact load in its mode: None, :data:`CONSTRAINED` or ``(c, s, g3, F)``
+        (may write the wall's contact-state rates into ``zdot``; package docstring)."""
         return None
 
     def transitions(self, quay, i, mode, z, p, lam_i, out):
-        pass
+        """Append wall ``i``'s enabled transitions ``(value, wall, kind)`` to ``out``, each due
+        when ``value >= 0`` (scaled by ``quay.L_ref`` or ``quay.F_ref``)."""
 
     def apply(self, quay, kind, i, eta, nu, z, tau_ext, p, w):
+        """The jump of transition ``kind`` at wall ``i``: returns ``(nu+, z+)``."""
         return nu, z
 
     def stored_energy(self, quay, mode, p, z_face):
+        """Energy held by the contact (J), for reports."""
         return 0.0
 
     def contact_penetration(self, quay, i, eta, p):
@@ -182,6 +187,7 @@ class ImpactContact(ContactModel):
         raise NotImplementedError
 
     def apply(self, quay, kind, i, eta, nu, z, tau_ext, p, w):
+        """The impact models' jump: a release, a give-way, or an arrival (:meth:`arrival`)."""
         b = 4 * i
         if kind == "release":
             z[b] = 0.0

@@ -10,7 +10,9 @@ import numpy as np
 
 from ..errors import ConfigError
 
+#: The base scenario of ``docking envelope`` without one: the thesis's S2 set-up (wind at the quay).
 DEFAULT_BASE = "s2_unb1_reset05"
+#: The methods compared without ``--methods``: the thesis's UNB1 with a 0.5 m reset and UNB2 with SW1.
 DEFAULT_METHODS = "UNB1:0.5,UNB2:SW1"
 
 

@@ -34,6 +34,8 @@ class Operation:
     forced: dict = field(default_factory=dict)
 
 
+#: What success means per operation (berthing, holding, unberthing, mission): the criteria judged,
+#: and the scenario keys the operation sets (docs/envelopes.md, *What "succeeds" means*).
 OPERATIONS = {
     "berthing": Operation(
         "berthing", ("termination", "quay_held", "berthed", "max_impact_speed"),

@@ -36,6 +36,10 @@ class EnvelopeRow:
 
 @dataclass
 class EnvelopeResult:
+    """What :func:`docking.envelope.envelope` found: per (method, direction) an
+    :class:`EnvelopeRow` (largest succeeding speed, first failing one, the limiting criterion), the
+    quasi-static balance beside it, and the runs it took."""
+
     operation: str
     base: str
     directions: list
@@ -100,6 +104,7 @@ class EnvelopeResult:
                   "success_fraction_at_max", "success_fraction_at_fail", "monotonicity_violations", "runs")
 
     def to_csv(self, path=None):
+        """One CSV row per (method, direction), written to ``path`` if given; returns the text."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.CSV_FIELDS)
@@ -125,6 +130,7 @@ class EnvelopeResult:
         return out
 
     def to_markdown(self, path=None):
+        """The envelope as a Markdown table per method, written to ``path`` if given; returns the text."""
         L = []
         op = OPERATIONS.get(self.operation)
         L.append(f"# {self.operation.capitalize()} envelope of `{self.base}`\n")
