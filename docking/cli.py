@@ -397,6 +397,9 @@ def add_envelope_arguments(parser):
     parser.add_argument("--db", default=None, help="SQLite file of the runs (default DIR/envelope.db)")
     parser.add_argument("--out", default="out/envelope", help="folder for envelope.png/.csv/.md (default out/envelope)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no-quasi", action="store_true",
+                        help="no quasi-static balance beside the runs (needed for a controller or "
+                             "unberthing method other than the thesis's UNB1/UNB2)")
 
 
 def cmd_envelope(args):
@@ -421,7 +424,8 @@ def cmd_envelope(args):
                        tol=args.tol, seeds=args.seeds, db=db, workers=args.workers, scheduler=args.scheduler,
                        dask_local=args.dask_local, quantile=0.95 if args.quantile is None else args.quantile,
                        fixed=_overrides(args.set),
-                       check_below=args.check_below, progress=not args.no_progress, max_runs=args.max_runs)
+                       check_below=args.check_below, progress=not args.no_progress, max_runs=args.max_runs,
+                       quasi=not args.no_quasi)
         md = res.to_markdown(out / "envelope.md")
         res.to_csv(out / "envelope.csv")
         plot_envelope(res, out / "envelope.png", units=args.units)

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from ..errors import ConfigError
 from .methods import _parse_speeds, parse_directions, parse_methods
 from .operations import _operation, operation_overrides
 
@@ -26,6 +27,10 @@ class _Balance:
         self.phys = loop.physical
         self.sqrt_lam = math.sqrt(cfg["scale"])          # written wind.speed -> physical speed
         ctrl = loop.controller
+        from ..supervisor import DockingController
+        if not isinstance(ctrl, DockingController):
+            raise ConfigError("quasi", f"the quasi-static balance is the thesis controller's; this envelope's "
+                                       f"controller is {cfg['control']['controller']!r}: pass quasi=False (--no-quasi)")
         self.windage = loop.plant.windage
         self.tmax = np.array(loop.plant._tmax, float)
         self.psi = ctrl.berth[2]
@@ -92,6 +97,9 @@ class _Balance:
             ok, why = self.ok("holding", V, direction_from)
             if not ok:
                 return ok, why
+        if self.method not in ("UNB1", "UNB2"):
+            raise ConfigError("quasi", f"the quasi-static balance knows the unberthing methods UNB1 and UNB2, "
+                                       f"not {self.method!r}: pass quasi=False (--no-quasi)")
         if self.method == "UNB1":
             if self.adaptive:
                 d0 = 0.1 if self.reset is None else self.reset

@@ -270,6 +270,8 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
             return [{**ov, "wind.spectrum": "none"}]
         return [{**ov, "wind.spectrum": "norsok", "wind.seed": s} for s in seeds]
 
+    # the force balance first (milliseconds): a method it cannot model is refused before any run
+    qs = quasi_static(base, directions, meths, op.name, (lo, hi), fixed=fixed) if quasi else None
     name = f"envelope:{op.name}"
     per_point = 1 if seeds is None else len(seeds)
     pairs = [(m.label, d) for m in meths for d in directions]
@@ -409,8 +411,6 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
             refine()
         if pending:
             record_checks(pending, evaluate(pending))
-        qs = (quasi_static(base, directions, meths, op.name, (lo, hi), fixed=fixed)
-              if quasi else None)
         for m in meths:
             for i, d in enumerate(directions):
                 s = state[(m.label, d)]

@@ -306,7 +306,7 @@ def test_entry_point_group_adds_controllers(monkeypatch):
 
 def test_quasi_static_envelope_of_another_controller_says_to_pass_quasi_false(tmp_path):
     methods = [("push_off", {"control.controller": PUSH_OFF})]
-    with pytest.raises(AttributeError, match="pass quasi=False"):
+    with pytest.raises(ConfigError, match="quasi: the quasi-static balance is the thesis controller.s.*pass quasi=False"):
         envelope("s2_unb1_reset05", [45], methods, speeds=(0.0, 1.0), tol=1.0, db=tmp_path / "e.db", workers=0,
                  check_below=0)
 
@@ -391,3 +391,22 @@ def test_a_name_registered_by_a_script_is_refused_for_campaign_workers_before_an
         assert s.done == 1 and s.errored == 0                 # in-process: the registration is there
     finally:
         registry.CONTROLLERS.unregister("script_ctrl")
+
+
+def test_the_shipped_contact_model_and_unberthing_method_are_one_file_each(tmp_path):
+    # docs/own-controller.md's two examples: by reference, in-process and on a spawned worker
+    wall = {"quay.model": "docking.examples.spring_wall:SPRING_WALL"}
+    push = {"unberthing.method": "docking.examples.dp_push:DP_PUSH"}
+    a, b, thesis = docking.run("s1_unb1_reset05", wall), docking.run("s1_unb1_reset05", push), docking.run("s1_unb1_reset05")
+    assert a.success and b.success
+    assert a.loop.plant.quay.model == "spring_wall" and 0 < a.metrics["max_penetration"] < 0.01
+    assert a.metrics["impact_speed"] == pytest.approx(thesis.metrics["impact_speed"], rel=0.2)
+    assert [m["name"] for m in b.modes] == ["DP", "berthing", "DP push"]
+    assert b.metrics["clear_time"] != thesis.metrics["clear_time"]
+    s = run_tasks([{**wall, "sim.t_end": 150.0}, {**push, "sim.t_end": 260.0}], tmp_path / "x.db",
+                  base="s1_unb1_reset05", workers=1, progress=False)
+    assert s.done == 2 and s.errored == 0
+    with pytest.raises(ConfigError, match="quasi: the quasi-static balance knows the unberthing methods UNB1 "
+                                          "and UNB2, not 'DP_PUSH'"):
+        envelope("s2_unb1_reset05", [180], [("push", push)], db=tmp_path / "e.db", workers=0)
+    assert not (tmp_path / "e.db").exists()                      # refused before any run
