@@ -102,6 +102,8 @@ def check_db_path(db):
     """Refuse (ConfigError naming ``db``) a target that is not, and cannot become, a campaign database:
     a directory, a missing folder, a file that is not SQLite (a 1-byte text file included: it is
     never overwritten). An empty file or a new name is fine."""
+    if not isinstance(db, (str, os.PathLike)):
+        raise ConfigError("db", f"must be a file name (a str or a path), got {type(db).__name__} {db!r:.40}")
     p = Path(db)
     if str(db) == "" or p.name == "":
         raise ConfigError("db", f"must be a file name, got {str(db)!r}")
@@ -159,6 +161,8 @@ def _connect(db, create=True, timeout=60.0):
     The tables are created inside one ``BEGIN IMMEDIATE`` transaction, so writers starting
     together on a new file do it once; a file that is SQLite but not a campaign database (no
     ``meta`` marker, other tables) is refused, never altered."""
+    if not isinstance(db, (str, os.PathLike)):
+        raise ConfigError("db", f"must be a file name (a str or a path), got {type(db).__name__} {db!r:.40}")
     path = Path(db)
     if not create:
         if not path.exists():
@@ -372,7 +376,8 @@ def load_results(db, *, keys=None, status=None, flat=False, full=False):
     flat : bool
         ``False``: ``params`` and ``metrics`` are nested dicts. ``True``: one level, parameter
         keys (dotted) and metric names as columns (a metric named like a column or a
-        parameter becomes ``metric.<name>``) -- a table for :func:`to_pandas` or ``csv``.
+        parameter becomes ``metric.<name>``) -- a table for :func:`to_pandas` or ``csv``;
+        without the ``traceback`` and ``result`` columns (read them with ``flat=False``).
     full : bool
         Also the whole dict the run function returned (``result``: modes, config, ...).
 
@@ -389,6 +394,9 @@ def load_results(db, *, keys=None, status=None, flat=False, full=False):
         where, args = [], []
         if status is not None:
             sts = [status] if isinstance(status, str) else list(status)
+            bad = [x for x in sts if x not in ("ok", "failed", "error")]
+            if bad:
+                raise ConfigError("status", f"must be 'ok', 'failed' or 'error' (or a list of them), got {bad[0]!r}")
             where.append(f"status IN ({', '.join('?' for _ in sts)})")
             args += sts
         sql = f"SELECT {sel} FROM runs" + (f" WHERE {' AND '.join(where)}" if where else "") + " ORDER BY seq"
@@ -404,6 +412,8 @@ def load_results(db, *, keys=None, status=None, flat=False, full=False):
         if full:
             r["result"] = json.loads(r["result"]) if r["result"] is not None else None
     if keys is not None:
+        if isinstance(keys, (str, bytes)):
+            raise ConfigError("keys", "must be a sequence of run keys (e.g. CampaignSummary.keys), got a string")
         by_key = {r["key"]: r for r in rows}
         seen, ordered = set(), []
         for k in keys:

@@ -225,7 +225,9 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
         raise ConfigError("max_runs", f"the envelope may need up to {bound:,} runs, more than the limit "
                                       f"{max_runs:,}; give max_runs={bound} (--max-runs {bound}) to run it anyway")
     from ..campaign.runner import _check_portable, check_executor
+    from ..campaign.store import check_db_path
     check_executor(workers, scheduler, dask_local)
+    check_db_path(db)
     defaults, forced = operation_overrides(op, base)
     fixed = dict(fixed or {})
     swept = ("wind.speed", "wind.direction_from") + (("wind.seed", "wind.spectrum") if seeds is not None else ())

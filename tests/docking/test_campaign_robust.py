@@ -449,6 +449,14 @@ def test_python_api_bad_task_lists_and_overrides_are_config_errors(tmp_path):
         with pytest.raises(ConfigError) as e:
             run_tasks(tasks, tmp_path / "t.db", **kw)
         assert e.value.field == field
+    for db in (5, None):
+        with pytest.raises(ConfigError, match="db: must be a file name"):
+            run_tasks([{"wind.speed": 1.0}], db, **kw)
+    run_tasks([{"wind.speed": 1.0}], tmp_path / "ok.db", **kw)
+    with pytest.raises(ConfigError, match="status: must be 'ok', 'failed' or 'error'"):
+        load_results(tmp_path / "ok.db", status="bogus")
+    with pytest.raises(ConfigError, match="keys: must be a sequence of run keys"):
+        load_results(tmp_path / "ok.db", keys="abc")
     with pytest.raises(ConfigError, match="campaign.axes: must be a list of Axis objects"):
         Campaign(BASE, axes=Axis.grid("wind.speed", [1.0]))
     for overrides in ("wind.speed=3", 5, [("wind.speed", 3.0)]):

@@ -252,6 +252,8 @@ def test_python_api_bad_types_are_config_errors_and_row_lookups_say_what_there_i
         with pytest.raises(ConfigError) as e:
             envelope(BASE, [0], methods, **kw)
         assert e.value.field == field
+    with pytest.raises(ConfigError, match="db: must be a file name"):      # it made a file named '5'
+        envelope(BASE, [0], "UNB1:0.5", **{**kw, "db": 5})
     for speeds in (4, ("0", "4"), (0, 4, 8)):
         with pytest.raises(ConfigError, match="speeds: must be"):
             envelope(BASE, [0], "UNB1:0.5", speeds=speeds, **kw)
