@@ -99,11 +99,16 @@ class VesselPreset:
 
     def vessel(self):
         """The vessel's parameters at the preset's size."""
-        return self.params()
+        from .vessel import VesselParams
+        v = self.params()
+        if not isinstance(v, VesselParams):
+            raise ConfigError("vessel.preset", f"{self.name}: params() must return a docking.vessel.VesselParams, "
+                                               f"got {type(v).__name__}")
+        return v
 
     def thruster_params(self, vessel=None):
         """Thrusters at the preset's size (``vessel``: its parameters, computed if None)."""
-        vessel = self.params() if vessel is None else vessel
+        vessel = self.vessel() if vessel is None else vessel
         return (self.thrusters or thrusters_from_cs3)(vessel)
 
     def windage_params(self, vessel):

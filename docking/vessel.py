@@ -543,7 +543,7 @@ def preset(name):
     if name in PRESETS:
         return PRESETS[name]()
     from . import registry
-    return registry.VESSELS.get(name).params()
+    return registry.VESSELS.get(name).vessel()
 
 
 # ------------------------------------------------------------------------------------------

@@ -311,6 +311,15 @@ def test_quasi_static_envelope_of_another_controller_says_to_pass_quasi_false(tm
                  check_below=0)
 
 
+def test_a_preset_whose_params_are_not_vessel_params_names_the_key():
+    docking.register_vessel(docking.VesselPreset(name="bad_v", params=lambda: None))
+    try:
+        with pytest.raises(ConfigError, match="vessel.preset: bad_v: params.. must return a docking.vessel.VesselParams"):
+            docking.run("s1_unb1_reset05", {"vessel.preset": "bad_v"})
+    finally:
+        registry.VESSELS.unregister("bad_v")
+
+
 def test_a_reference_to_the_wrong_kind_of_object_names_the_key():
     for ov, needle in [({"quay.model": "docking.contact.rigid:RigidContact"},
                         "quay.model: 'docking.contact.rigid:RigidContact' is the class RigidContact, not a contact model"),
