@@ -406,6 +406,14 @@ def test_the_shipped_contact_model_and_unberthing_method_are_one_file_each(tmp_p
     # docs/own-controller.md's two examples: by reference, in-process and on a spawned worker
     wall = {"quay.model": "docking.examples.spring_wall:SPRING_WALL"}
     push = {"unberthing.method": "docking.examples.dp_push:DP_PUSH"}
+    try:
+        _shipped_examples(tmp_path, wall, push)
+    finally:                    # their imports registered the names: leave the registries as found
+        registry.CONTACT_MODELS.unregister("spring_wall")
+        registry.UNBERTHING_METHODS.unregister("DP_PUSH")
+
+
+def _shipped_examples(tmp_path, wall, push):
     a, b, thesis = docking.run("s1_unb1_reset05", wall), docking.run("s1_unb1_reset05", push), docking.run("s1_unb1_reset05")
     assert a.success and b.success
     assert a.loop.plant.quay.model == "spring_wall" and 0 < a.metrics["max_penetration"] < 0.01
