@@ -450,7 +450,8 @@ def evaluate(loop, sol, m, S):
     if sol.termination.value != "T_END":
         return False, "termination", f"the run ended with {sol.termination}: {sol.message}"
     quay = getattr(getattr(loop, "plant", None), "quay", None)
-    limit = quay.contact.gives_way(quay) if quay is not None and m.get("max_penetration") is not None else None
+    gives_way = getattr(getattr(quay, "contact", None), "gives_way", None)     # a model may not have one
+    limit = gives_way(quay) if gives_way is not None and m.get("max_penetration") is not None else None
     if limit is not None and m["max_penetration"] > limit[0]:
         return False, "quay_held", (f"the quay gave way: {m['max_penetration']:.3g} m past a wall (more than "
                                     f"{limit[0]:.3g} m): {limit[1]}")

@@ -108,7 +108,6 @@ class Registry:
         self._entries = {}
         self._loaded = False
         self._loading = False
-        self._early = {}               # names registered before the built-ins loaded: their replace flag
         self._portable = set()         # names a fresh process registers too (built-ins, entry points)
 
     def _load(self):
@@ -122,6 +121,7 @@ class Registry:
                 for ep in metadata.entry_points(group=self._group):
                     if ep.name not in self._entries:
                         self._entries[ep.name] = ep.load()
+                        self._portable.add(ep.name)    # installed: every worker's scan finds it too
             self._loaded = True
         finally:
             self._loading = False
@@ -134,22 +134,16 @@ class Registry:
         if not isinstance(name, str) or not name or not name.replace("_", "").replace("-", "").isalnum():
             raise ValueError(f"{self.kind} name must be a non-empty word of letters, digits, '_' "
                              f"or '-', got {name!r}")
-        if self._loading:
-            # a built-in (or an entry point) registers itself: an entry the user registered under
-            # this name before first use stays if it was registered with replace=True
-            early = self._early.pop(name, None)
-            if early is not None:
-                if early:
-                    return entry
-                raise ValueError(f"{self.kind} {name!r} is a built-in; register yours with replace=True to "
-                                 f"overwrite it, or under another name")
-        elif not self._loaded:
-            self._early[name] = bool(replace)      # checked against the built-ins when they load
+        builtin = self._loading or self._from_builtin_module()
+        if not builtin:
+            # the user's entry: the built-ins first, so that a name of theirs is a conflict now (or,
+            # with replace=True, replaced now), not when they load later, inside some import
+            self._load()
         if name in self._entries and not replace and not _same(self._entries[name], entry):
             raise ValueError(f"{self.kind} {name!r} is registered already; pass replace=True to "
                              f"overwrite it")
         self._entries[name] = entry
-        if self._loading or self._from_builtin_module():
+        if builtin:
             self._portable.add(name)               # a fresh process (a campaign worker) has it too
         else:
             self._portable.discard(name)

@@ -413,6 +413,8 @@ class HybridSolution:
         """
         if np.ndim(t) > 0:
             ts = np.asarray(t, dtype=float).ravel()
+            if ts.size == 0:
+                return np.empty((0, self.x.shape[1]))
             return np.array([self.interpolate(float(tk), j) for tk in ts]).reshape(ts.size, -1)
         t = float(t)
         if j is None:

@@ -301,6 +301,7 @@ def test_entry_point_group_adds_controllers(monkeypatch):
     monkeypatch.setattr(registry.metadata, "entry_points", entry_points)
     reg = registry.Registry("controller", "control.controller", entry_point_group="docking.controllers")
     assert reg.names() == ("from_ep",) and reg.get("from_ep") is TRANSIT
+    assert not reg.is_local("from_ep")          # installed: a campaign worker's scan finds it too
     assert metadata is registry.metadata
 
 
@@ -359,16 +360,30 @@ def test_registering_a_builtin_name_before_first_use_and_twice():
         assert set(registry.CONTACT_MODELS.names()) == {"step", "rigid", "fender", "hull"}
         print("ok")
     """)
-    # without replace=True it is refused, saying it is a built-in
+    # without replace=True it is refused at the call (the built-ins load first), and every run works
     _fresh_python("""
         from docking import registry
-        registry.VESSELS.register("psv", object())
         try:
-            registry.VESSELS.get("cs3")
+            registry.VESSELS.register("psv", object())
         except ValueError as exc:
-            assert "vessel preset 'psv' is a built-in; register yours with replace=True" in str(exc), exc
+            assert "vessel preset 'psv' is registered already; pass replace=True" in str(exc), exc
         else:
             raise AssertionError("not refused")
+        import docking
+        docking.run("s1_unb1_reset05", {"sim.t_end": 5.0})
+        print("ok")
+    """)
+    # a built-in that another module imports first (UNB1: docking.api -> closed_loop -> supervisor)
+    _fresh_python("""
+        from docking import registry
+        from docking.unberthing import UnberthingMethod
+        class Mine(UnberthingMethod):
+            name = "UNB1"
+        mine = Mine()
+        registry.UNBERTHING_METHODS.register("UNB1", mine, replace=True)
+        import docking
+        assert registry.UNBERTHING_METHODS.get("UNB1") is mine
+        assert registry.UNBERTHING_METHODS.is_local("UNB1") and not registry.UNBERTHING_METHODS.is_local("UNB2")
         print("ok")
     """)
     # a notebook cell run twice: the same registration again is no conflict

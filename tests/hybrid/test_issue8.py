@@ -263,6 +263,7 @@ class TestTimeDomain:
         got = sol.interpolate([0.2, 0.5, 1.0])
         assert got.shape == (3, 2)
         assert all(np.array_equal(got[k], sol.interpolate(tk)) for k, tk in enumerate([0.2, 0.5, 1.0]))
+        assert sol.interpolate([]).shape == (0, 2)
 
     def test_solution_from_arrays(self):
         t = [0.0, 1.0, 1.0, 1.5, 1.5, 1.5, 4.0]
