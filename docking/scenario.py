@@ -14,10 +14,10 @@ and radians inside the code.
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping
 import math
 import os
 import tomllib
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 

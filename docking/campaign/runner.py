@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
 import pickle
 import sys
 import time
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -170,7 +170,11 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
         if not isinstance(t, Mapping):
             raise ConfigError(f"tasks[{i}]", f"must be a dict of dotted scenario keys to values, "
                                             f"got {type(t).__name__} {t!r:.60}")
-    tasks = [{_check_key(k): _check_value(k, v) for k, v in t.items()} for t in tasks]
+    # a text value is read as docking.run reads it (a TOML value, else the text: '3' is 3), so that
+    # '3' and 3.0 are one run with one key
+    from ..scenario import parse_value
+    tasks = [{_check_key(k): _check_value(k, parse_value(v) if isinstance(v, str) else v) for k, v in t.items()}
+             for t in tasks]
     keys = [run_key(base, t, base_id=base_id) for t in tasks]
     points = {}
     for k, t in zip(keys, tasks):
