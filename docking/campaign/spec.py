@@ -112,13 +112,16 @@ def _base_identity(base):
 def run_key(base, overrides, *, base_id=None):
     """The stable key of one run: 32 hex digits of SHA-256 over base identity and overrides.
 
-    The overrides are hashed in a canonical form (sorted keys, ``2 == 2.0``), so the key
-    does not depend on dict order, on the Python process, or on the machine.
+    The overrides are hashed in a canonical form (sorted keys, ``2 == 2.0``, a text value read
+    as ``docking.run`` reads it: ``"3"`` is ``3``), so the key does not depend on dict order, on
+    the Python process, or on the machine.
     ``base_id`` (default: computed from ``base``) lets callers hash the file once.
     """
+    from ..scenario import parse_value
     if base_id is None:
         base_id = _base_identity(base)
-    payload = json.dumps({"base": base_id, "overrides": {k: _canonical(v) for k, v in overrides.items()}},
+    payload = json.dumps({"base": base_id, "overrides": {
+        k: _canonical(parse_value(v) if isinstance(v, str) else v) for k, v in overrides.items()}},
                          sort_keys=True, separators=(",", ":"), ensure_ascii=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:32]
 

@@ -461,6 +461,8 @@ def test_python_api_bad_task_lists_and_overrides_are_config_errors(tmp_path):
     s = run_tasks([{"wind.speed": "3"}, {"wind.speed": 3.0}], tmp_path / "s.db", **kw)
     assert s.done == 1 and s.duplicates == 1 and s.keys[0] == s.keys[1]
     assert load_results(tmp_path / "s.db")[0]["params"] == {"wind.speed": 3}
+    from docking.campaign import run_key
+    assert run_key(BASE, {"wind.speed": "3"}) == run_key(BASE, {"wind.speed": 3.0}) == s.keys[0]
     with pytest.raises(ConfigError, match="campaign.axes: must be a list of Axis objects"):
         Campaign(BASE, axes=Axis.grid("wind.speed", [1.0]))
     for overrides in ("wind.speed=3", 5, [("wind.speed", 3.0)]):
