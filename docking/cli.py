@@ -65,6 +65,12 @@ def _no_state(text):
     return _STATE_DUMP.sub(short, str(text))
 
 
+def _not_empty(flag, value, what):
+    """Refuse an option given as an empty string (``--db ''`` would fall back to the default)."""
+    if value is not None and not value.strip():
+        raise ConfigError(flag, f"needs {what}, got an empty string")
+
+
 def _write_err(line):
     enc = getattr(sys.stderr, "encoding", None) or "utf-8"
     try:
@@ -323,8 +329,7 @@ def cmd_campaign(args):
         from .campaign import Campaign, load_results, run_campaign
         from .campaign.report import campaign_report
         camp = Campaign.from_toml(args.file, max_runs=args.max_runs)
-        if args.db is not None and not args.db.strip():
-            raise ConfigError("--db", "needs a file name, got an empty string")
+        _not_empty("--db", args.db, "a file name")
         db = args.db or os.path.splitext(args.file)[0] + ".db"
         if args.plot is not None:
             _check_output("--plot", args.plot, _figure_formats())
@@ -406,10 +411,8 @@ def cmd_envelope(args):
     from pathlib import Path
     try:
         from .envelope import envelope, plot_envelope
-        if not args.out.strip():
-            raise ConfigError("--out", "needs a folder name, got an empty string")
-        if args.db is not None and not args.db.strip():
-            raise ConfigError("--db", "needs a file name, got an empty string")
+        _not_empty("--out", args.out, "a folder name")
+        _not_empty("--db", args.db, "a file name")
         if args.quantile is not None and args.seeds is None:
             raise ConfigError("--quantile", "counts the gust seeds that succeed: give it with --seeds N")
         out = Path(args.out)

@@ -39,9 +39,11 @@ def _name(s):
     return s if s.isprintable() and 0 < len(s) <= 80 else _short(s)
 
 
-def _check_key(key):
+def _check_key(key, field="key"):
+    """``key`` if it is a dotted scenario key; ConfigError otherwise (``field`` names a key that
+    is not a string, e.g. ``axis[0].key``; a malformed string names itself)."""
     if not isinstance(key, str):
-        raise ConfigError("key", f"must be a dotted scenario key, a string like \"wind.speed\", got "
+        raise ConfigError(field, f"must be a dotted scenario key, a string like \"wind.speed\", got "
                                  f"{_short(key)} ({type(key).__name__})")
     if not _KEY_RE.match(key):
         raise ConfigError(_name(key), "not a dotted scenario key (like wind.speed: names of letters, "
@@ -378,10 +380,7 @@ class Axis:
         if "key" not in d:
             raise ConfigError(f"{where}.key", "missing")
         key, group = d["key"], d.get("group")
-        if not isinstance(key, str):
-            raise ConfigError(f"{where}.key", f"must be a dotted scenario key, a string like \"wind.speed\", "
-                                              f"got {_short(key)} ({type(key).__name__})")
-        _check_key(key)
+        _check_key(key, f"{where}.key")
         forms = [f for f in ("values", "linspace", "range", "random") if f in d]
         if len(forms) != 1:
             raise ConfigError(key, f"{where} needs exactly one of values, linspace, range, random")

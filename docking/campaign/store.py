@@ -98,13 +98,18 @@ _SQLITE_MAGIC = b"SQLite format 3\x00"
 CLAIM_TTL_S = 3600.0
 
 
+def _db_path(db):
+    """``db`` as a Path, or ConfigError naming ``db`` if it is no file name (a str or a path)."""
+    if not isinstance(db, (str, os.PathLike)):
+        raise ConfigError("db", f"must be a file name (a str or a path), got {type(db).__name__} {db!r:.40}")
+    return Path(db)
+
+
 def check_db_path(db):
     """Refuse (ConfigError naming ``db``) a target that is not, and cannot become, a campaign database:
     a directory, a missing folder, a file that is not SQLite (a 1-byte text file included: it is
     never overwritten). An empty file or a new name is fine."""
-    if not isinstance(db, (str, os.PathLike)):
-        raise ConfigError("db", f"must be a file name (a str or a path), got {type(db).__name__} {db!r:.40}")
-    p = Path(db)
+    p = _db_path(db)
     if str(db) == "" or p.name == "":
         raise ConfigError("db", f"must be a file name, got {str(db)!r}")
     if p.is_dir():
@@ -161,9 +166,7 @@ def _connect(db, create=True, timeout=60.0):
     The tables are created inside one ``BEGIN IMMEDIATE`` transaction, so writers starting
     together on a new file do it once; a file that is SQLite but not a campaign database (no
     ``meta`` marker, other tables) is refused, never altered."""
-    if not isinstance(db, (str, os.PathLike)):
-        raise ConfigError("db", f"must be a file name (a str or a path), got {type(db).__name__} {db!r:.40}")
-    path = Path(db)
+    path = _db_path(db)
     if not create:
         if not path.exists():
             raise FileNotFoundError(f"no campaign database at {path}")
