@@ -100,6 +100,12 @@ def parse_value(text):
         return text
 
 
+def parse_values(overrides):
+    """``{key: value}`` with each text value read as ``--set`` reads it (:func:`parse_value`: a
+    TOML value, else the text), the others as they are: what a run makes of the overrides."""
+    return {k: parse_value(v) if isinstance(v, str) else v for k, v in overrides.items()}
+
+
 def check_overrides(overrides):
     """``overrides`` as a new dict, or ConfigError naming ``overrides`` if it is not a mapping
     (a string, a list of pairs, a number)."""
@@ -113,11 +119,8 @@ def check_overrides(overrides):
 
 def apply_overrides(raw, overrides):
     """Return a copy of ``raw`` with ``{dotted key: value}`` overrides applied (values may be text)."""
-    overrides = check_overrides(overrides)
     out = copy.deepcopy(raw)
-    for k, v in overrides.items():
-        if isinstance(v, str):
-            v = parse_value(v)
+    for k, v in parse_values(check_overrides(overrides)).items():
         set_key(out, k, v)
     return out
 

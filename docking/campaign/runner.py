@@ -14,7 +14,7 @@ from pathlib import Path
 from ..errors import ConfigError
 from .executors import _default_workers, _distributed, _execute, _run_dask, _run_local, check_scheduler_address
 from .progress import _progress
-from .spec import Campaign, _base_identity, _check_key, _check_value, _is_path, run_key
+from .spec import Campaign, _base_identity, _check_key, _check_value, _is_path, _run_key
 from .store import _Store
 
 # ------------------------------------------------------------------------------------------
@@ -172,10 +172,9 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
                                             f"got {type(t).__name__} {t!r:.60}")
     # a text value is read as docking.run reads it (a TOML value, else the text: '3' is 3), so that
     # '3' and 3.0 are one run with one key
-    from ..scenario import parse_value
-    tasks = [{_check_key(k): _check_value(k, parse_value(v) if isinstance(v, str) else v) for k, v in t.items()}
-             for t in tasks]
-    keys = [run_key(base, t, base_id=base_id) for t in tasks]
+    from ..scenario import parse_values
+    tasks = [{_check_key(k): _check_value(k, v) for k, v in parse_values(t).items()} for t in tasks]
+    keys = [_run_key(base_id, t) for t in tasks]
     points = {}
     for k, t in zip(keys, tasks):
         points.setdefault(k, t)

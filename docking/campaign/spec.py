@@ -119,11 +119,13 @@ def run_key(base, overrides, *, base_id=None):
     the Python process, or on the machine.
     ``base_id`` (default: computed from ``base``) lets callers hash the file once.
     """
-    from ..scenario import parse_value
-    if base_id is None:
-        base_id = _base_identity(base)
-    payload = json.dumps({"base": base_id, "overrides": {
-        k: _canonical(parse_value(v) if isinstance(v, str) else v) for k, v in overrides.items()}},
+    from ..scenario import parse_values
+    return _run_key(_base_identity(base) if base_id is None else base_id, parse_values(overrides))
+
+
+def _run_key(base_id, overrides):
+    """:func:`run_key` of overrides whose text values are read already (:func:`docking.scenario.parse_values`)."""
+    payload = json.dumps({"base": base_id, "overrides": {k: _canonical(v) for k, v in overrides.items()}},
                          sort_keys=True, separators=(",", ":"), ensure_ascii=True)
     return hashlib.sha256(payload.encode()).hexdigest()[:32]
 
