@@ -70,6 +70,7 @@ import math
 
 import numpy as np
 
+from .controllers import wall_distances
 from .kinematics import body_to_ned_velocity, wrap_angle
 
 __all__ = ["CRITERIA", "compute", "evaluate", "wall_label"]
@@ -102,11 +103,6 @@ def _own_penetration(loop):
     if model is None or type(model).contact_penetration is ContactModel.contact_penetration:
         return None
     return quay
-
-
-def _ref_distances(loop, N, E):
-    """Distances [m] of the reference point (N, E) to every wall: what the supervisor's guards read."""
-    return [-((N - w.point[0]) * math.cos(w.beta) + (E - w.point[1]) * math.sin(w.beta)) for w in loop.walls]
 
 
 def _dist_fn(loop):
@@ -467,11 +463,9 @@ def evaluate(loop, sol, m, S):
         ctrl = getattr(loop, "controller", None)
         N, E, psi = S["N"][-1], S["E"][-1], S["psi"][-1]
         if getattr(ctrl, "hull", None) is not None:
-            walls = ctrl.walls_at(psi)
-            d = [-((N - w[0]) * w[2] + (E - w[1]) * w[3]) for w in walls]
-            what = "the hull's distances"
+            d, what = wall_distances((N, E), ctrl.walls_at(psi)), "the hull's distances"
         else:
-            d, what = _ref_distances(loop, N, E), "the reference point's distances"
+            d, what = wall_distances((N, E), loop.walls), "the reference point's distances"
         return False, "berthed", (f"never within {d_b:g} m of every wall ({what} at the end: "
                                   f"{', '.join(f'{x:.2f} m' for x in d)})")
     elif m["first_contact_time"] is None:

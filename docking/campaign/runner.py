@@ -65,6 +65,11 @@ def _default_validate(base, overrides):
     return load(base, overrides)
 
 
+def _in_process(workers, scheduler=None, dask_local=None, executor=None):
+    """Whether run_tasks with these arguments runs every point in the calling process."""
+    return workers == 0 and scheduler is None and dask_local is None and executor is None
+
+
 def _check_portable(cfg):
     """ConfigError if ``cfg`` names an entry registered by this process's own code (a script's
     ``register_controller``): campaign workers are separate processes that never ran it, and
@@ -203,7 +208,7 @@ def run_tasks(tasks, db, *, base, run_fn=None, workers=None, scheduler=None, das
             return [(k, t) for k, t in batch if k in mine]
 
         if validate and todo:
-            in_process = workers == 0 and scheduler is None and dask_local is None and executor is None
+            in_process = _in_process(workers, scheduler, dask_local, executor)
             for _, t in todo:
                 cfg = validate(base, t)
                 if validate is _default_validate and not in_process:

@@ -224,7 +224,7 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
     if bound > max_runs:
         raise ConfigError("max_runs", f"the envelope may need up to {bound:,} runs, more than the limit "
                                       f"{max_runs:,}; give max_runs={bound} (--max-runs {bound}) to run it anyway")
-    from ..campaign.runner import _check_portable, check_executor
+    from ..campaign.runner import _check_portable, _in_process, check_executor
     from ..campaign.store import check_db_path
     check_executor(workers, scheduler, dask_local)
     check_db_path(db)
@@ -249,7 +249,7 @@ def envelope(base, directions_deg=None, methods=DEFAULT_METHODS, operation="unbe
                 raise ConfigError("speeds", f"the top of the range, {hi:g} m/s: {exc.problem}") from None
             raise
     per_method = {}
-    in_process = workers == 0 and scheduler is None and dask_local is None
+    in_process = _in_process(workers, scheduler, dask_local)
     for m in meths:
         ov = {**defaults, **fixed, **m.overrides, **forced}
         if validate:
