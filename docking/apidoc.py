@@ -52,17 +52,25 @@ def _signature(obj):
         return "(...)"
 
 
-def _own_doc(obj, name):
-    """The object's own first docstring line ('' if it has none, or only a generated one)."""
-    doc = obj.__doc__ if isinstance(obj, type) or callable(obj) else None
+def _own_doc(obj):
+    """The first line of a class's or routine's own docstring ('' for a dataclass's generated one)."""
+    doc = obj.__doc__
     if isinstance(obj, type) and doc and doc.startswith(f"{obj.__name__}("):
-        return ""                                       # a dataclass's generated signature
-    if not isinstance(obj, type) and not callable(obj):
         return ""
-    if doc is not None and type(obj).__doc__ == doc and not isinstance(obj, type) and \
-            not inspect.isroutine(obj):
-        return ""                                       # an instance showing its class's docstring
     return _first_line(doc)
+
+
+def _constant_doc(mod, name, obj):
+    """The ``#:`` comment of a constant: in ``mod``, else in the module of either package that
+    holds the same object under that name (a re-exported registry, preset, ...)."""
+    homes = [mod] + [sys.modules[m] for m in sorted(sys.modules)
+                     if m.split(".")[0] in ("hybrid", "docking") and sys.modules[m] is not mod
+                     and getattr(sys.modules[m], name, None) is obj]
+    for m in homes:
+        doc = _comment_of(m, name)
+        if doc:
+            return doc
+    return ""
 
 
 def _members(cls):
@@ -110,31 +118,11 @@ def entries():
                 kind, sig, members = "module", "", []
             else:
                 kind, sig, members = "constant", "", []
-            doc = _own_doc(obj, name) if kind != "constant" else ""
-            if kind == "module":
-                doc = _first_line(obj.__doc__)
-            if not doc:
-                doc = _comment_of(mod, name)
-            if not doc and kind == "constant":
-                # a registry, a preset... defined elsewhere and re-exported: its defining module's comment
-                for src in (getattr(obj, "__module__", None), type(obj).__module__):
-                    if src and src in sys.modules and src != modname:
-                        doc = _comment_of(sys.modules[src], name)
-                        if doc:
-                            break
-                if not doc:
-                    for other in MODULES:
-                        m2 = sys.modules.get(other) or importlib.import_module(other)
-                        if m2 is not mod and getattr(m2, name, None) is obj:
-                            doc = _comment_of(m2, name)
-                            if doc:
-                                break
-                if not doc:
-                    for sub in list(sys.modules):
-                        if sub.startswith(modname.split(".")[0] + ".") and getattr(sys.modules[sub], name, None) is obj:
-                            doc = _comment_of(sys.modules[sub], name)
-                            if doc:
-                                break
+            if kind == "constant":
+                doc = _constant_doc(mod, name, obj)
+            else:
+                doc = _first_line(obj.__doc__) if kind == "module" else _own_doc(obj)
+                doc = doc or _comment_of(mod, name)
             out.append(dict(module=modname, name=name, kind=kind, signature=sig, doc=doc, members=members))
     return out
 
