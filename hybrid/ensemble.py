@@ -680,6 +680,7 @@ class _Ensemble:
         jh, rh = j[hi], rows[hi]
         te = tb.copy()
         leave = np.zeros(hi.size, dtype=bool)
+        nan_met = np.zeros(hi.size, dtype=bool)    # a guard was NaN where its event was located
         # the guards the scan holds at the bracket's ends (NaN: not held): at its interior points,
         # where it evaluated them at the very states the interpolant gives there, not at the step's
         # start and end (X and Y_new, which the interpolant reproduces only to rounding)
@@ -692,6 +693,7 @@ class _Ensemble:
             ga_d, gb_d = held(vd, q)
             te[q] = self._locate(self._hd, sub.take(q), rh[q], jh[q], ta[q], tb[q], rising=False, ga=ga_d,
                                  gb=gb_d)
+            nan_met[q] = np.isnan(te[q])
         if ccr.any():
             q = np.nonzero(ccr)[0]
             need = np.ones(q.size, dtype=bool)
@@ -700,6 +702,7 @@ class _Ensemble:
             if both.any():
                 qb = q[both]
                 vce = self._hc(sub.take(qb).at_t(te[qb]), te[qb], jh[qb], rh[qb])
+                nan_met[qb] |= np.isnan(vce)
                 need[both] = vce > tol
             if need.any():
                 ga_c, gb_c = held(vc, q)
@@ -708,9 +711,20 @@ class _Ensemble:
                 q = q[need]
                 tc = self._locate(self._hc, sub.take(q), rh[q], jh[q], ta[q], te[q], rising=True, ga=ga_c[need],
                                   gb=gb_c[need])
+                nan_met[q] |= np.isnan(tc)
                 first = (tc < te[q]) | ~dcr[q]
                 te[q[first]] = tc[first]
                 leave[q[first]] = True
+        if nan_met.any():
+            # end at the step start, as a NaN guard at a scan sample does
+            r = rh[nan_met]
+            self._end(r, TerminationCause.NONFINITE,
+                      [f"a guard returned NaN where its event was located, after t={self.t[mm]:.17g}, "
+                       f"j={self.j[mm]}, x={self.X[mm].tolist()}" for mm in r.tolist()])
+            keep = np.nonzero(~nan_met)[0]
+            if not keep.size:
+                return
+            hi, te, leave, jh, rh, sub = hi[keep], te[keep], leave[keep], jh[keep], rh[keep], sub.take(keep)
         xe = sub.at_t(te)
         # record the event point (unless it is the step's start, already recorded)
         new = te != t_old[hi]
@@ -744,8 +758,15 @@ class _Ensemble:
         last bit with the array's alignment on some CPUs, ``docs/hybrid.md``) may then give other
         last bits than evaluating them here would, not less correct ones.
         """
+        m = rows.size
+        nan_met = np.zeros(m, dtype=bool)     # rows whose guard was NaN at a point of the search
+
         def g(idx, s):
-            return guard(dense.take(idx).at_t(s), s, j[idx], rows[idx])
+            v = guard(dense.take(idx).at_t(s), s, j[idx], rows[idx])
+            bad = np.isnan(v)
+            if bad.any():
+                nan_met[idx[bad]] = True
+            return v
 
         def fill(v, idx, s):
             """Evaluate the guard into ``v`` where it is NaN (``v``: rows ``idx`` at times ``s``)."""
@@ -753,7 +774,6 @@ class _Ensemble:
             if miss.any():
                 v[miss] = g(idx[miss], s[miss])
 
-        m = rows.size
         all_idx = np.arange(m)
         ta, tb, ga, gb = ta.copy(), tb.copy(), ga.copy(), gb.copy()
         fill(ga, all_idx, ta)
@@ -799,8 +819,15 @@ class _Ensemble:
             q, gb = q[~exact], gb[~exact]
             if q.size:
                 dq, jq, rq = dense.take(q), j[q], rows[q]
-                out[q] = _illinois(lambda s: guard(dq.at_t(s), s, jq, rq), ta[q], tb[q], ga[q], gb,
-                                   crossed=rising, tol=self.tol)
+
+                def gq(s):
+                    v = guard(dq.at_t(s), s, jq, rq)
+                    bad = np.isnan(v)
+                    if bad.any():
+                        nan_met[q[bad]] = True
+                    return v
+                out[q] = _illinois(gq, ta[q], tb[q], ga[q], gb, crossed=rising, tol=self.tol)
+        out[nan_met] = np.nan
         return out
 
     # -- jumps ----------------------------------------------------------------------------

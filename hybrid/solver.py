@@ -146,6 +146,14 @@ class _NonFinite(Exception):
         self.t, self.y, self.what = t, y, what
 
 
+class _NanGuard(Exception):
+    """A guard returned NaN while an event was located (neither inside its set nor outside)."""
+
+    def __init__(self, which, t, y):
+        super().__init__(which)
+        self.which, self.t, self.y = which, t, y
+
+
 def _note(exc, what, t, j, x):
     """Add a PEP 678 note naming the map and the hybrid time and state; the exception itself is kept."""
     try:
@@ -725,12 +733,19 @@ class _Run:
         return TerminationCause.STOPPED, f"the stop condition held at t={t:.17g}, j={j}"
 
     # -- one flow ----------------------------------------------------------------
-    def _nan_guard(self, which, t, y, x_start, j, ti, yi):
-        """NONFINITE for a guard of ``which`` that returned NaN at the sample (ti, yi) of a step;
-        the run ends at the step's start (t, y), the last state known to be in C."""
+    def _nan_guard(self, which, t, y, x_start, j, ti, yi, seg_t, seg_x, seg_dense):
+        """NONFINITE for a guard of ``which`` that returned NaN at ``(ti, yi)`` inside a step.
+
+        The run ends at ``(t, y)``, the step's last sample where both guards were numbers (the
+        step's start, or an interior scan sample: it is kept as the flow's last sample, and the
+        step's dense output with it)."""
+        if t > seg_t[-1]:
+            seg_t.append(t); seg_x.append(np.array(y, dtype=float))
+        elif self.keep_dense and len(seg_dense) == len(seg_t):
+            seg_dense.pop()                # this step's dense output: nothing of the step is kept
         return self._end("nonfinite", t, y, x_start, j,
                          f"the {which} guard returned nan at t={float(ti)!r}, x={np.asarray(yi).tolist()}; "
-                         f"the run ends at the step's start")
+                         f"the run ends at the last sample where the guards were numbers")
 
     def _end(self, kind, t, y, x_start, j, detail):
         """(_F_END, t, x, (cause, message)) for a flow that ended numerically."""
@@ -768,6 +783,9 @@ class _Run:
         small_n = x0.size <= 8
         isfinite = math.isfinite
         calls = 0
+        # on t_span=(t0, inf) scipy's step size grows until its update overflows (a RuntimeWarning
+        # each): those steps run with overflow warnings off, and fun names the overflow
+        unbounded = math.isinf(self.tf)
 
         def fun(t, y):
             nonlocal calls
@@ -775,6 +793,9 @@ class _Run:
             # scipy's step loop never ends once its step size or trial state is NaN/inf: stop it here
             if not isfinite(t) or not (all(map(isfinite, y.tolist())) if small_n
                                        else isfinite(y.dot(y)) or _finite(y)):
+                if unbounded and math.isinf(t):
+                    raise _NonFinite(t, y.copy(), "time overflowed the float range (t_span ends at inf and "
+                                                  "nothing ended the run first: give j_max, max_steps or stop=)")
                 raise _NonFinite(t, y.copy(), "the ODE solver's trial time or state became non-finite "
                                               f"(t={float(t)!r})")
             try:
@@ -850,7 +871,11 @@ class _Run:
                 if self.nsteps >= self.max_steps:
                     return self._end("limit", solver.t, solver.y, x0, j, "")
                 try:
-                    msg = solver.step()
+                    if unbounded:
+                        with np.errstate(over="ignore", invalid="ignore"):
+                            msg = solver.step()
+                    else:
+                        msg = solver.step()
                 except _NonFinite as e:
                     return self._end("nonfinite", e.t, e.y, x0, j, e.what)
                 self.nsteps += 1
@@ -898,12 +923,13 @@ class _Run:
                         pts.append((t_new, y_new))
                     else:
                         pts = ((t_new, y_new),)
-                    t_prev = t_old
+                    t_prev, y_prev = t_old, seg_x[-1]
                     for (ti, yi) in pts:
                         if check_c:
                             vc = hc(yi, ti, j)
                             if vc != vc:           # NaN: neither in C nor out of it; never flow on
-                                return self._nan_guard("flow_set", t_old, seg_x[-1], x0, j, ti, yi)
+                                return self._nan_guard("flow_set", t_prev, y_prev, x0, j, ti, yi,
+                                                       seg_t, seg_x, seg_dense)
                             c_cross = vc > 0.0
                         else:
                             c_cross = False
@@ -912,7 +938,8 @@ class _Run:
                         if check_d:
                             vd = hd(yi, ti, j)
                             if vd != vd:
-                                return self._nan_guard("jump_set", t_old, seg_x[-1], x0, j, ti, yi)
+                                return self._nan_guard("jump_set", t_prev, y_prev, x0, j, ti, yi,
+                                                       seg_t, seg_x, seg_dense)
                             vd_at_prev, vd_prev = vd_prev, vd
                             if d_outside:
                                 if vd <= 0.0:
@@ -941,14 +968,14 @@ class _Run:
                                     seg_dense.pop()
                                 ev_touch = gb[2] if te <= gb[0] else ev
                                 return self._stop(_F_ENTER_D, te, ev_touch, seg_t, seg_x)
-                            if c_cross and hc(ev(te), te, j) > self.tol:
+                            if c_cross and self._outside_c(hc, ev, te, j):
                                 tc = self._locate(hc, ev, t_prev, te, j, rising=True)
                                 if tc < te:
                                     return self._stop(_F_LEAVE_C, tc, ev, seg_t, seg_x)
                             return self._stop(_F_ENTER_D, te, ev, seg_t, seg_x)
                         if d_cross:
                             te = self._locate(hd, ev, t_prev, ti, j, rising=False, ga=vd_at_prev, gb=vd)
-                            if c_cross and hc(ev(te), te, j) > self.tol:
+                            if c_cross and self._outside_c(hc, ev, te, j):
                                 tc = self._locate(hc, ev, t_prev, te, j, rising=True)
                                 if tc < te:      # left C before reaching D
                                     return self._stop(_F_LEAVE_C, tc, ev, seg_t, seg_x)
@@ -956,10 +983,22 @@ class _Run:
                         if c_cross:
                             te = self._locate(hc, ev, t_prev, ti, j, rising=True)
                             return self._stop(_F_LEAVE_C, te, ev, seg_t, seg_x)
-                        t_prev = ti
+                        t_prev, y_prev = ti, yi
                 seg_t.append(t_new); seg_x.append(y_new.copy())
                 if stop is not None and self._stopped(y_new, t_new, j):
                     return (_F_END, t_new, seg_x[-1], self._stop_cause(t_new, j))
+        except _NanGuard as e:
+            # met while locating an event after the sample t_prev (whose guards were numbers); a
+            # grazing search reaches back into the previous step: end before the NaN point then
+            if e.t <= t_prev:
+                if self.keep_dense and len(seg_dense) == len(seg_t):
+                    seg_dense.pop()
+                while len(seg_t) > 1 and seg_t[-1] >= e.t:
+                    seg_t.pop(); seg_x.pop()
+                    if self.keep_dense and seg_dense:
+                        seg_dense.pop()
+                t_prev, y_prev = seg_t[-1], seg_x[-1]
+            return self._nan_guard(e.which, t_prev, y_prev, x0, j, e.t, e.y, seg_t, seg_x, seg_dense)
         except Exception as exc:  # noqa: BLE001
             solver_ok = False
             _explain_guard(exc, self.system, solver.t, j, solver.y)
@@ -983,7 +1022,11 @@ class _Run:
 
         def gfun(s):
             e = ev_left if s <= t_mid else ev_right
-            return float(h(e(s), s, j))
+            y = e(s)
+            v = float(h(y, s, j))
+            if v != v:
+                raise _NanGuard("jump_set", s, y)
+            return v
 
         lo, hi = a[0], c[0]
         if not hi > lo:
@@ -1005,13 +1048,25 @@ class _Run:
             return tm
         return None
 
+    def _outside_c(self, hc, ev, t, j):
+        """Whether the flow at ``t`` (where it reaches D) is outside C by more than the tolerance."""
+        y = ev(t)
+        v = float(hc(y, t, j))
+        if v != v:
+            raise _NanGuard("flow_set", t, y)
+        return v > self.tol
+
     def _locate(self, h, ev, ta, tb, j, rising, ga=None, gb=None):
         """Time in (ta, tb] where guard ``h`` along ``ev`` crosses 0 (rising: from <= 0 to > 0).
 
         ``ga``, ``gb``: the guard at ``ta`` and ``tb`` where the scan has evaluated it already."""
 
         def gfun(s):
-            return float(h(ev(s), s, j))
+            y = ev(s)
+            v = float(h(y, s, j))
+            if v != v:
+                raise _NanGuard("flow_set" if rising else "jump_set", s, y)
+            return v
         ga = gfun(ta) if ga is None else float(ga)
         if (rising and ga >= 0.0) or (not rising and ga <= 0.0):
             # Only at a flow's start, which sits on the boundary (within tolerance): does the

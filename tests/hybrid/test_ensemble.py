@@ -499,3 +499,18 @@ def test_held_guard_values_give_the_run_that_evaluates_them_again(monkeypatch, s
     assert sum(s.jump_count for s in a) > 100
     for u, v in zip(a, b):
         assert u.t.tobytes() == v.t.tobytes() and u.x.tobytes() == v.x.tobytes() and u.j.tobytes() == v.j.tobytes()
+
+
+def test_a_guard_that_is_nan_only_where_a_member_jumps_ends_that_member_nonfinite():
+    # the scan samples are numbers, but each of the first two members' crossing of x = 1 lies in its
+    # guard's NaN band (p): they jumped from a point where the guard is NaN, neither in D nor out of it
+    def hd(X, t, j, p):
+        return np.where((X[:, 0] > p[:, 0]) & (X[:, 0] <= 1.0), np.nan, 1.0 - X[:, 0])
+
+    H = hybrid.VectorizedSystem(flow_map=lambda X, t, j, p: np.ones_like(X), jump_map=lambda X, t, j, p: X - 10,
+                                jump_guard=hd)
+    sols = hybrid.solve_ensemble(H, np.zeros((3, 1)), (0.0, 3.0), p=[[0.9999], [0.99999999], [2.0]])
+    for s in sols[:2]:
+        assert s.termination is hybrid.TerminationCause.NONFINITE and s.jump_count == 0, s.message
+        assert "a guard returned NaN where its event was located" in s.message and s.t_final < 0.9999
+    assert sols[2].termination is hybrid.TerminationCause.T_END and sols[2].jump_times == pytest.approx([1.0], abs=1e-12)

@@ -3,6 +3,7 @@ shifts of time and the horizon, grazing contacts, and HyEQ's hybrid time domain.
 
 import math
 import re
+import warnings
 
 import numpy as np
 import pytest
@@ -481,6 +482,52 @@ def test_a_guard_that_returns_nan_during_a_flow_ends_nonfinite_naming_it(which):
     assert f"the {which} guard returned nan at t=" in sol.message and sol.t_final <= 0.5
 
 
+@pytest.mark.parametrize("which, d_at", [("jump_set", 1.0), ("flow_set", 1.0), ("flow_set", 5.0)])
+def test_a_guard_that_is_nan_only_where_the_event_is_located_ends_nonfinite(which, d_at):
+    # the scan samples are numbers; the located crossing lies in the NaN band: the jump was taken
+    # from a point where the guard is NaN (at x = 0.9999), neither in D nor out of it, and a flow
+    # through C's NaN band reached D (at 1) or left C (D at 5) as if it had been in C
+    band = lambda g, lo, hi: (lambda x: np.nan if lo < x[0] <= hi else g(x))     # noqa: E731
+    if which == "jump_set":
+        H = HybridSystem(lambda x: np.array([1.0]), lambda x: x - 10,
+                         jump_set=Sublevel(band(lambda x: d_at - x[0], 0.9999, 1.0)))
+    else:
+        H = HybridSystem(lambda x: np.array([1.0]), lambda x: x - 10,
+                         flow_set=Sublevel(band(lambda x: x[0] - 1.0, 0.9999, 1.0)),
+                         jump_set=Sublevel(lambda x: d_at - x[0]))
+    sol = solve(H, [0.0], (0.0, 3.0))
+    assert sol.termination is TC.NONFINITE and sol.jump_count == 0, sol.message
+    assert f"the {which} guard returned nan at t=" in sol.message
+    named = H.jump_set if which == "jump_set" else H.flow_set
+    assert sol.t_final < 0.9999 and np.isfinite(named.value(sol.x_final, sol.t_final, 0))
+
+
+def test_a_nan_grazing_search_ends_nonfinite():
+    # D = {(x - 1)^2 <= 0} is touched at x = 1, where the guard is NaN: the graze search met it
+    # (it had taken NaN for "no touch" and flowed on past the touch)
+    H = HybridSystem(lambda x: np.array([1.0]), lambda x: x - 10,
+                     jump_set=Sublevel(lambda x: np.nan if abs(x[0] - 1.0) < 1e-7 else (x[0] - 1.0) ** 2))
+    sol = solve(H, [0.0], (0.0, 3.0))
+    assert sol.termination is TC.NONFINITE and "the jump_set guard returned nan" in sol.message
+    assert 0.5 < sol.t_final < 1.0
+
+
+@pytest.mark.parametrize("dense", [True, False])
+def test_a_nan_guard_keeps_the_steps_valid_samples_and_dense_output(dense):
+    # the step from 0.1111 to 1.1111 is scanned at 0.3111 (guard a number) then 0.5111 (NaN): the run
+    # ended at the step's start and dropped the segment's whole dense output
+    H = HybridSystem(lambda x: np.array([1.0]), lambda x: x - 10,
+                     jump_set=Sublevel(lambda x: np.nan if x[0] > 0.5 else 2.0 - x[0]))
+    sol = solve(H, [0.0], (0.0, 5.0), dense_output=dense)
+    assert sol.termination is TC.NONFINITE
+    assert 0.3 < sol.t_final <= 0.5 and sol.t[-2] < sol.t_final
+    seg = sol.segments[-1]
+    assert (seg.dense is not None) is dense
+    if dense:
+        assert seg(sol.t_final) == pytest.approx(sol.x_final, abs=1e-12)
+        assert seg(0.5 * sol.t_final) == pytest.approx([0.5 * sol.t_final], abs=1e-9)
+
+
 def test_clear_errors_for_none_state_none_return_and_negative_j0():
     H = HybridSystem(lambda x: None, lambda x: x, jump_set=Sublevel(lambda x: 1 - x[0]))
     with pytest.raises(TypeError, match="flow_map must return an array of 1 numbers.*returned None"):
@@ -490,3 +537,14 @@ def test_clear_errors_for_none_state_none_return_and_negative_j0():
         solve(G, None, (0.0, 1.0))
     with pytest.raises(ValueError, match="j0 must be >= 0"):
         solve(G, [0.0], (0.0, 1.0), j0=-1)
+
+
+def test_an_unbounded_horizon_that_nothing_ends_says_time_overflowed_without_warnings():
+    # x' = 1 on t_span=(0, inf): scipy's step grows tenfold a step until its update overflows;
+    # that spilled RuntimeWarnings and ended "trial time or state became non-finite (t=inf)"
+    H = HybridSystem(lambda x: np.array([1.0]), lambda x: x)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sol = solve(H, [1.0], (0.0, math.inf))
+    assert sol.termination is TC.NONFINITE and "time overflowed the float range" in sol.message
+    assert sol.nsteps < 1000 and math.isfinite(sol.t_final) and sol.t_final > 1e300
