@@ -69,7 +69,8 @@ import numpy as np
 
 from .solution import FlowSegment, HybridSolution, TerminationCause
 # the constants of hybrid.solver's rules, with the same meaning (one definition)
-from .solver import _CARRY, _ESCAPE, _STALL_RATIO, _STALL_STEPS, _ZENO_MIN_RUN, _ZERO_ULPS, _check_span, _check_steps
+from .solver import (_CARRY, _ESCAPE, _PAIR_SPAN, _STALL_RATIO, _STALL_STEPS, _ZENO_MIN_RUN, _ZERO_ULPS,
+                     _check_span, _check_steps, _steady_trend)
 
 __all__ = ["VectorizedSystem", "solve_ensemble"]
 
@@ -358,6 +359,11 @@ class _Ensemble:
         self.z_start = np.zeros(N)
         self.z_ring = np.zeros((N, _RING))
         self.z_burst = np.zeros(N, dtype=np.int64)
+        # the paired rule (flows shrinking in pairs, solver._Run._zeno): the last 2 _PAIR_SPAN + 1 flows
+        self.z2_ring = np.zeros((N, 2 * _PAIR_SPAN + 1))
+        self.z2_count = np.zeros(N, dtype=np.int64)
+        self.z2_run = np.zeros(N, dtype=np.int64)
+        self.z2_start = np.zeros(N)
         self.z_seen = {}
         # ends
         self.cause = [None] * N
@@ -887,6 +893,15 @@ class _Ensemble:
         self.z_start[rows] = np.where(cont, self.z_start[rows], t - L)
         self.z_ring[rows, (run - 1) % _RING] = L
         self.z_last[rows] = L
+        R2 = 2 * _PAIR_SPAN + 1
+        cnt = self.z2_count[rows]
+        two_back = self.z2_ring[rows, (cnt - 2) % R2]
+        cont2 = (cnt >= 2) & (zero | (L < two_back - eps0))
+        run2 = np.where(cont2, self.z2_run[rows] + 1, 1)
+        self.z2_run[rows] = run2
+        self.z2_start[rows] = np.where(cont2, self.z2_start[rows], t - L)
+        self.z2_ring[rows, cnt % R2] = L
+        self.z2_count[rows] = cnt + 1
         out = np.zeros(rows.size, dtype=bool)
         t_star = t.copy()
         msgs = [""] * rows.size
@@ -929,6 +944,25 @@ class _Ensemble:
                     t_star[i] = t[i] + rest[k]
                     msgs[i] = (f"accumulation of jumps: {int(run[i])} contracting flows (ratio {ratio[k]:.4g}), "
                                f"{rest[k]:.3g} left to the Zeno time")
+            cand2 = nz & ~out & (run2 >= 2 * _ZENO_MIN_RUN) & (cnt + 1 >= R2)
+            if cand2.any():
+                q = np.nonzero(cand2)[0]
+                rq = rows[q]
+                first = self.z2_ring[rq, (cnt[q] + 1) % R2]
+                mid = self.z2_ring[rq, (cnt[q] - _PAIR_SPAN) % R2]
+                prev = self.z2_ring[rq, (cnt[q] - 1) % R2]
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    rho = np.where(first > 0, (L[q] / np.where(first > 0, first, 1.0)) ** (1.0 / _PAIR_SPAN), np.inf)
+                    rest = (L[q] + prev) * rho / (1.0 - rho)
+                z = (first > 0) & (mid > 0) & (rho <= 0.999 ** 2) & (rest <= self.zeno_ratio * (t[q] - self.z2_start[rq]))
+                for k in np.nonzero(z)[0].tolist():
+                    if not _steady_trend(float(mid[k] / first[k]), float(L[q[k]] / mid[k])):
+                        continue
+                    i = int(q[k])
+                    out[i] = True
+                    t_star[i] = t[i] + rest[k]
+                    msgs[i] = (f"accumulation of jumps: {int(run2[i])} flows contracting in pairs (ratio "
+                               f"{rho[k]:.4g} a pair), {rest[k]:.3g} left to the Zeno time")
         if out.any():
             r = rows[out]
             self._end(r, TerminationCause.ZENO,

@@ -57,7 +57,10 @@ Zeno, bursts and stalls (invariant under a shift of time and the horizon)
     last 8) puts the accumulation point ``t* = t + L r / (1 - r)`` within
     ``zeno_ratio`` of the run's duration, or once such a run reaches flows of
     ``64 spacing(t)`` (numerically instantaneous), the run ends ZENO with
-    ``t*`` in ``solution.zeno_time`` (or continues from ``on_zeno``). *Bursts*
+    ``t*`` in ``solution.zeno_time`` (or continues from ``on_zeno``). Flows
+    that shrink in pairs (``L, L, rL, rL, ...``: two subsystems jumping in
+    turn) are read the same way after 20 flows each shorter than the one two
+    before, the trend over the last 8 pairs (the same rate in both halves). *Bursts*
     of instantaneous jumps are legitimate and run on (HyEQ runs them to its
     jump limit), unless after ``zeno_jumps`` of them the state repeats
     (chattering at one instant) or the burst reaches ``100 zeno_jumps``.
@@ -127,6 +130,8 @@ _F_TEND, _F_LEAVE_C, _F_ENTER_D, _F_END = range(4)
 
 #: consecutive shrinking flows before an accumulation can be declared
 _ZENO_MIN_RUN = 10
+#: The paired rule's trend is read over this many pairs (flows compared 2 * _PAIR_SPAN apart).
+_PAIR_SPAN = 8
 #: a flow this many spacings of t long (or shorter) is numerically instantaneous
 _ZERO_ULPS = 64.0
 #: steps below this fraction of the flow's largest step count toward a stall
@@ -455,6 +460,11 @@ class _Run:
         self._burst = 0              # consecutive instantaneous jumps
         self._burst_seen = set()
         self._run_n = 0
+        # flows that shrink in pairs (L, L, rL, rL, ...: two subsystems that jump in turn), whose
+        # equal neighbours break every run above: each flow shorter than the one two before
+        self._pair_flows = []        # the last 2 * _PAIR_SPAN + 1 flows
+        self._pair_n = 0
+        self._pair_start = None
         self._recent = []            # jump times, for the optional absolute zeno_time rule
 
     # -- decisions ---------------------------------------------------------------
@@ -511,6 +521,15 @@ class _Run:
             flows[:] = [L]
             self._run_n = 1
             self._run_start = t - L
+        pairs = self._pair_flows
+        if len(pairs) >= 2 and (zero or L < pairs[-2] - eps0):
+            self._pair_n += 1
+        else:
+            self._pair_n = 1
+            self._pair_start = t - L
+        pairs.append(L)
+        if len(pairs) > 2 * _PAIR_SPAN + 1:
+            del pairs[0]
         if self.zeno_time is not None:
             self._recent.append(t)
             if len(self._recent) > self.zeno_jumps:
@@ -542,6 +561,15 @@ class _Run:
                     if rest <= self.zeno_ratio * (t - self._run_start):
                         return (f"accumulation of jumps: {self._run_n} contracting flows (ratio {r:.4g}), "
                                 f"{rest:.3g} left to the Zeno time"), t + rest
+        if self._pair_n >= 2 * _ZENO_MIN_RUN and len(pairs) == 2 * _PAIR_SPAN + 1:
+            first, mid = pairs[0], pairs[_PAIR_SPAN]
+            if first > 0 and mid > 0:
+                rho = (L / first) ** (1.0 / _PAIR_SPAN)          # per pair of flows
+                if rho <= 0.999 ** 2 and _steady_trend(mid / first, L / mid):
+                    rest = (L + pairs[-2]) * rho / (1.0 - rho)
+                    if rest <= self.zeno_ratio * (t - self._pair_start):
+                        return (f"accumulation of jumps: {self._pair_n} flows contracting in pairs (ratio "
+                                f"{rho:.4g} a pair), {rest:.3g} left to the Zeno time"), t + rest
         return None
 
     # -- main loop ---------------------------------------------------------------
@@ -680,6 +708,7 @@ class _Run:
                 j += 1
                 seg_t, seg_x, seg_dense = [t], [x], []
                 self._flows.clear(); self._burst = 0; self._burst_seen.clear()
+                self._pair_flows.clear(); self._pair_n = 0
                 if not _finite(x):
                     cause, message = TerminationCause.NONFINITE, f"on_zeno returned a non-finite state {x.tolist()}"
                     break
@@ -1107,6 +1136,17 @@ class _Run:
 _RK_STATE = frozenset(("K", "K_extended", "_fun", "atol", "direction", "error_exponent", "f", "fun", "fun_single",
                        "fun_vectorized", "h_abs", "h_previous", "max_step", "n", "nfev", "njev", "nlu", "rtol",
                        "status", "t", "t_bound", "t_old", "vectorized", "y", "y_old"))
+
+
+def _steady_trend(q1, q2):
+    """Whether two halves of a window of flows shrank by ``q1`` and ``q2`` (each < 1) at one geometric
+    rate: their logarithms within a factor 2 of each other. The paired Zeno rule asks it, so that a
+    slow run of pairs that ends in a few much shorter flows (a contact that settles by its own rule,
+    as the ferry's last bounces at the quay do) is not read as a fast accumulation."""
+    if not (0.0 < q1 < 1.0 and 0.0 < q2 < 1.0):
+        return False
+    k = math.log(q2) / math.log(q1)
+    return 0.5 <= k <= 2.0
 
 
 def _restart(solver, fun, t0, x0, h_abs):

@@ -514,3 +514,33 @@ def test_a_guard_that_is_nan_only_where_a_member_jumps_ends_that_member_nonfinit
         assert s.termination is hybrid.TerminationCause.NONFINITE and s.jump_count == 0, s.message
         assert "a guard returned NaN where its event was located" in s.message and s.t_final < 0.9999
     assert sols[2].termination is hybrid.TerminationCause.T_END and sols[2].jump_times == pytest.approx([1.0], abs=1e-12)
+
+
+def test_the_paired_zeno_rule_as_hybrid_solve():
+    # flows L, L, p L, p L, ... (p = 0.8, 0.5: Zeno at 2 / (1 - p)); p = 1: periodic, not Zeno
+    def f(X, t, j, p):
+        out = np.zeros_like(X)
+        out[:, 0] = 1.0
+        return out
+
+    def g(X, t, j, p):
+        Y = X.copy()
+        Y[:, 0] = 0.0
+        Y[:, 1] = X[:, 1] * np.where(X[:, 2] > 0.5, p[:, 0], 1.0)
+        Y[:, 2] = 1.0 - X[:, 2]
+        return Y
+
+    H = hybrid.VectorizedSystem(flow_map=f, jump_map=g, jump_guard=lambda X, t, j, p: X[:, 1] - X[:, 0])
+    ps = [0.8, 0.5, 1.0]
+    sols = hybrid.solve_ensemble(H, np.tile([0.0, 1.0, 0.0], (3, 1)), (0.0, 20.0), p=[[q] for q in ps])
+    for q, s in zip(ps, sols):
+        one = hybrid.solve(hybrid.HybridSystem(lambda x, q=q: f(x[None], 0, 0, None)[0],
+                                               lambda x, q=q: g(x[None], 0, 0, np.array([[q]]))[0],
+                                               jump_set=Sublevel(lambda x: x[1] - x[0])),
+                           [0.0, 1.0, 0.0], (0.0, 20.0))
+        assert s.termination is one.termination and s.jump_count == one.jump_count
+        if q < 1:
+            assert s.termination is TC.ZENO and "contracting in pairs" in s.message
+            assert s.zeno_time == pytest.approx(2.0 / (1.0 - q), rel=1e-9)
+        else:
+            assert s.termination is TC.T_END

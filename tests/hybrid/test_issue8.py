@@ -548,3 +548,39 @@ def test_an_unbounded_horizon_that_nothing_ends_says_time_overflowed_without_war
         sol = solve(H, [1.0], (0.0, math.inf))
     assert sol.termination is TC.NONFINITE and "time overflowed the float range" in sol.message
     assert sol.nsteps < 1000 and math.isfinite(sol.t_final) and sol.t_final > 1e300
+
+
+def _paired_flows(shrink):
+    """Flows L, L, shrink(L), shrink(L), ...: (tau, L, p), tau' = 1, a jump at tau >= L shrinks L
+    every second time (two subsystems that jump in turn)."""
+    return HybridSystem(lambda x: np.array([1.0, 0.0, 0.0]),
+                        lambda x: np.array([0.0, shrink(x[1]) if x[2] > 0.5 else x[1], 1.0 - x[2]]),
+                        jump_set=Sublevel(lambda x: x[1] - x[0]))
+
+
+@pytest.mark.parametrize("lam", [0.8, 0.5])
+def test_flows_that_shrink_in_pairs_are_an_accumulation(lam):
+    # every equal pair broke the run of shrinking flows: lam = 0.8 ended only by the burst rule,
+    # 5268 jumps in ("a burst of 5000 instantaneous jumps did not end")
+    sol = solve(_paired_flows(lambda L: lam * L), [0.0, 1.0, 0.0], (0.0, 50.0))
+    assert sol.termination is TC.ZENO and "contracting in pairs" in sol.message
+    assert sol.jump_count < 200
+    assert sol.zeno_time == pytest.approx(2.0 / (1.0 - lam), rel=1e-9)
+
+
+def test_flows_that_shrink_in_pairs_like_1_over_k_are_not_zeno():
+    # L_k = 1/k in pairs: the flows sum to infinity, no accumulation
+    sol = solve(_paired_flows(lambda L: L / (1.0 + L)), [0.0, 1.0, 0.0], (0.0, 9.0))
+    assert sol.termination is TC.T_END and sol.jump_count > 80
+
+
+def test_a_slow_run_of_pairs_that_ends_in_a_few_short_flows_is_not_zeno():
+    # the ferry's last bounces at a quay: pairs (4.5, 0.045) shrinking by 0.9 a pair, then 0.008,
+    # 8.5e-5, 1e-6, then the contact rests (no more jumps); read over the last 8 pairs the collapse
+    # looked like an accumulation at ratio 0.28 a pair, and the ferry run ended ZENO
+    seq = [v for i in range(18) for v in (4.5 * 0.9 ** i, 0.045 * 0.9 ** i)] + [0.008, 8.5e-5, 1e-6, 1e9]
+    H = HybridSystem(lambda x: np.array([1.0, 0.0, 0.0]),
+                     lambda x: np.array([0.0, seq[min(int(x[2]) + 1, len(seq) - 1)], x[2] + 1.0]),
+                     jump_set=Sublevel(lambda x: x[1] - x[0]))
+    sol = solve(H, [0.0, seq[0], 0.0], (0.0, 200.0))
+    assert sol.termination is TC.T_END and sol.jump_count == len(seq) - 1, sol.message
