@@ -313,7 +313,7 @@ def thesis_docking_controller(config, plant):
                                           bias=tuple(u["feedforward_bias"])),
         adaptive_reset=u["adaptive_reset"], tau_max=tau_max, bias_clock=b["bias_clock"], hold=b["hold"],
         keep_compensation=u["keep_compensation"], reset_from=u["reset_from"], abort=abort,
-        env_load=current_load_estimate(plant.model), hull=_contact_outline(plant.model))
+        env_load=current_load_estimate(plant.model), hull=_contact_outline(plant.model), turn=u["turn"])
 
 
 def _contact_outline(plant):

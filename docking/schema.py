@@ -249,6 +249,11 @@ KEYS = (
        "-tau_b (4.8)", "thesis 4.5 (\"the ability of unberthing in the same weather\")"),
     _k("unberthing.adaptive_reset", "bool", False, "", "choose the UNB1 reset distance from the wind load at "
        "departure (UNB1 only)", "ours, after thesis 6.2"),
+    _k("unberthing.turn", "choice", "at_departure", "", "when the set-point heading turns to mission.final's: "
+       "at departure (the thesis), or when_clear, once every wall is cleared by unberthing.switch_distance "
+       "(until then it keeps the heading of the departure)", "thesis 4.3 (at departure); ours: when_clear, "
+       "for a hull, whose stern swings onto the quay when the vessel turns at a corner berth",
+       choices=("at_departure", "when_clear")),
     _k("abort.enabled", "bool", True, "", "abort a failing unberthing to DP at a stand-off point (the last "
        "mode)", "ours (issue 10; the thesis has no abort)"),
     _k("abort.recontact_speed", "float", 0.01, "m/s", "after departure, abort when the vessel heads into a "

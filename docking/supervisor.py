@@ -26,6 +26,10 @@ mode never goes back and cannot chatter (docs/design.md §5):
 3. hand-over ``3 -> 4`` (UNB2 only): SW1 (any wall cleared by
    ``switch_distance``) or SW2 (all walls cleared).
 
+Events that keep ``sup``: the arrival at the quay and hold-lost flags (``sup = 2``), and with
+``turn="when_clear"`` the turn of the set-point heading to the final pose's once every wall
+is cleared by ``switch_distance`` (``sup = 3, 4``).
+
 Controller state (23 floats), after the thesis's Simulink blocks:
 
 ==========  =====================================================================
@@ -60,7 +64,8 @@ from hybrid.sets import Sublevel
 
 from .kinematics import to_body, to_ned, wrap_angle
 from .controllers import (BerthingParams, WindFeedforwardParams, arrival_guard, berthing_force_ned,
-                          dp_terms_flat, prepare_walls, reset_target, wall_distances, wind_load_estimate)
+                          dp_terms_flat, prepare_walls, reset_target, sw2_guard, wall_distances,
+                          wind_load_estimate)
 from .errors import check_choice
 from .layout import Layout
 from .reference import ReferenceParams, reference_rhs, settled_state
@@ -225,13 +230,21 @@ class DockingController:
     env_load : callable or None
         ``env_load(ul) -> (X, Y, N)`` body-frame estimate of loads other than the wind (the
         current), added to the wind estimate for holding and the UNB2 feed-forward.
+    hull : sequence of (x, y) or None
+        Body-frame outline vertices (m) the quay acts on (``quay.model = "hull"``): the
+        distances of every rule are then the hull's (:meth:`walls_at`); None: a point vessel.
+    turn : {"at_departure", "when_clear"}
+        When the set-point heading turns to ``final``'s: at the departure jump (thesis 4.3), or
+        once every wall is cleared by ``switch_distance`` (the ``turn`` event, which leaves
+        ``sup`` as it is; until then the set-point keeps the departure's heading). Ours, for a
+        hull at a corner berth (docs/hull-contact.md).
     """
 
     def __init__(self, gains, reference, walls, berth, final, *, berth_switch_distance=0.5,
                  quay_time=100.0, departure_time=None, berthing=None, method="UNB1", reset_distance=None,
                  switch="SW1", switch_distance=0.5, feedforward=None, adaptive_reset=False, tau_max=None,
                  bias_clock="arrival", hold=True, keep_compensation=True, reset_from="pose", abort=None,
-                 env_load=None, hull=None):
+                 env_load=None, hull=None, turn="at_departure"):
         self.gains = gains
         self.reference = reference if reference is not None else ReferenceParams()
         self.walls_obj = tuple(walls)
@@ -254,6 +267,8 @@ class DockingController:
         self.tau_max = None if tau_max is None else tuple(float(v) for v in tau_max)
         check_choice("berthing.bias_clock", bias_clock, ("arrival", "switch"))
         check_choice("unberthing.reset_from", reset_from, ("pose", "quay"))
+        check_choice("unberthing.turn", turn, ("at_departure", "when_clear"))
+        self.turn_when_clear = turn == "when_clear"
         self.bias_clock = bias_clock
         self.hold = bool(hold)
         self.keep_compensation = bool(keep_compensation)
@@ -399,6 +414,11 @@ class DockingController:
                     events.append("next")
             if self.abort.enabled:
                 self._abort_guards(xl, ul, out, events)
+            if self.turn_when_clear and xl[_I_R + 2] != self.final[2]:
+                # unberthing.turn = when_clear: the set-point heading turns once every wall is cleared
+                out.append(sw2_guard(ul[0:3], self.walls_at(ul[2]), self.d_switch))
+                if events is not None:
+                    events.append("turn")
         return out
 
     def _abort_guards(self, xl, ul, out, events):
@@ -464,6 +484,9 @@ class DockingController:
         if event == "hold_lost":
             out[_I_HL] = 1.0
             return np.array(out)
+        if event == "turn":
+            out[_I_R + 2] = self.final[2]
+            return np.array(out)
         if event.startswith("abort"):
             out[_I_AC] = float(event[-1])
             out[_I_SUP] = float(self.abort_mode)
@@ -481,6 +504,8 @@ class DockingController:
             if target is not None:
                 out[0:9] = settled_state(target)
             out[_I_R:_I_R + 3] = self.final
+            if self.turn_when_clear:      # keep the departure's heading until clear (the turn event)
+                out[_I_R + 2] = target[2] if target is not None else psi
             out[_I_TD] = ul[6]
             out[_I_DN], out[_I_DE] = ul[0], ul[1]
         out[_I_SUP] = sup + 1.0

@@ -179,8 +179,8 @@ def test_fuzz_valid_values_run_or_are_refused_by_a_cross_check(sets):
 
 
 #: Keys whose range depends on other keys (a drawn value may be valid alone and refused together).
-CROSS = {"scale", "wind.speed", "sim.t_end", "sim.max_step", "wind.f_max", "quay.stiffness", "quay.damping",
-         "start.pose", "quay.beta", "quay.position", "vessel.preset", "unberthing.adaptive_reset",
+CROSS = {"scale", "wind.speed", "current.speed", "sim.t_end", "sim.max_step", "wind.f_max", "quay.stiffness",
+         "quay.damping", "start.pose", "quay.beta", "quay.position", "vessel.preset", "unberthing.adaptive_reset",
          "mission.berth", "mission.final", "quay.length", "quay.fenders", "ferry.approach_speed",
          "ferry.speed_limit", "ferry.slowdown_distance", "ferry.handover_radius",
          "ferry.berth_a", "ferry.berth_b"}     # as mission.berth: the heading's own +-360 deg range
