@@ -68,3 +68,26 @@ def test_when_clear_with_the_point_vessel_turns_after_the_sw1_hand_over_and_stil
     t, psi_r = np.asarray(r.solution.t), _setpoint_heading(r)
     t_turn = t[np.nonzero((t > r.metrics["unberthing_start"]) & (psi_r == math.pi))[0][0]]
     assert r.metrics["handover_time"] < t_turn < r.metrics["clear_time"] + 1.0
+
+
+def test_the_envelopes_departure_prefix_keeps_the_verdicts_of_both_turns():
+    # runs that differ only in unberthing.* keys share the quay phase up to the departure, where
+    # the turn setting first acts: the branched runs must give the full runs' verdicts
+    from docking.envelope import fast
+    from docking.envelope.methods import parse_methods
+    from docking.envelope.operations import OPERATIONS
+    from tests.docking.envelope_points import point_overrides
+
+    judged = OPERATIONS["unberthing"].judged
+    fast._CACHE.clear()
+    before = fast.STATS["from_departure"]
+    for m in parse_methods("UNB1:0.5,UNB2:SW1"):
+        for speed, direction in ((3.0, 120.0), (4.5, 90.0)):
+            for turn in ("at_departure", "when_clear"):
+                p = {"wind.speed": speed, "wind.direction_from": direction, "quay.model": "hull",
+                     "unberthing.turn": turn, **m.overrides}
+                ov = point_overrides("s2_unb1_reset05", point=p, operation="unberthing")
+                full, lev = docking.run("s2_unb1_reset05", ov), fast.run("s2_unb1_reset05", ov, judged=judged)
+                assert (lev.success, lev.failed_criterion) == (full.success, full.failed_criterion), p
+                assert lev.metrics["unberthing_start"] == full.metrics["unberthing_start"], p
+    assert fast.STATS["from_departure"] > before        # the levers were used
