@@ -102,8 +102,19 @@ def parse_value(text):
 
 def parse_values(overrides):
     """``{key: value}`` with each text value read as ``--set`` reads it (:func:`parse_value`: a
-    TOML value, else the text), the others as they are: what a run makes of the overrides."""
-    return {k: parse_value(v) if isinstance(v, str) else v for k, v in overrides.items()}
+    TOML value, else the text), the others as they are: what a run makes of the overrides. A
+    text key (``name``, ``description``) keeps its text when TOML would read a number or a
+    boolean from it (``name=2024`` is the name "2024"; a quoted ``"2024"`` reads the same)."""
+    out = {}
+    for k, v in overrides.items():
+        if isinstance(v, str):
+            parsed = parse_value(v)
+            spec = _schema.SCHEMA.get(k)
+            if spec is not None and spec.kind == "str" and not isinstance(parsed, str):
+                parsed = v
+            v = parsed
+        out[k] = v
+    return out
 
 
 def check_overrides(overrides):

@@ -102,3 +102,14 @@ def test_scenario_and_campaign_files_are_read_by_one_reader(tmp_path):
     (tmp_path / "d.toml").mkdir()
     with pytest.raises(ConfigError, match="not a campaign file"):
         Campaign.from_toml(tmp_path / "d.toml")
+
+
+def test_a_text_key_keeps_a_number_like_value_as_its_text():
+    # name=2024 was read as the TOML integer 2024 and refused ("name: must be a string"); a quoted
+    # "2024" reads the same, and a number key still reads a number from text
+    from docking.scenario import parse_values
+    assert parse_values({"name": "2024", "description": "true", "wind.speed": "3"}) == \
+        {"name": "2024", "description": "true", "wind.speed": 3}
+    assert parse_values({"name": '"2024"'}) == {"name": "2024"}
+    cfg = scenario.load("s2_unb2_sw1", {"name": "2024", "description": "1e3"})
+    assert cfg["name"] == "2024" and cfg["description"] == "1e3"
