@@ -113,3 +113,11 @@ def test_a_text_key_keeps_a_number_like_value_as_its_text():
     assert parse_values({"name": '"2024"'}) == {"name": "2024"}
     cfg = scenario.load("s2_unb2_sw1", {"name": "2024", "description": "1e3"})
     assert cfg["name"] == "2024" and cfg["description"] == "1e3"
+
+
+def test_a_scenario_file_whose_name_is_a_number_is_refused(tmp_path):
+    # a file's values are TOML as written: name = 1 is a number, not a name (--set keeps text)
+    f = tmp_path / "n.toml"
+    f.write_text('name = 1\n[wind]\nspeed = 1.0\n')
+    with pytest.raises(ConfigError, match="name: must be a string"):
+        scenario.load(str(f))
