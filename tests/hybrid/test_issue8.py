@@ -584,3 +584,16 @@ def test_a_slow_run_of_pairs_that_ends_in_a_few_short_flows_is_not_zeno():
                      jump_set=Sublevel(lambda x: x[1] - x[0]))
     sol = solve(H, [0.0, seq[0], 0.0], (0.0, 200.0))
     assert sol.termination is TC.T_END and sol.jump_count == len(seq) - 1, sol.message
+
+
+@settings(max_examples=15, deadline=None)
+@given(lam=st.floats(0.3, 0.9), L0=st.floats(0.01, 10.0))
+def test_paired_accumulation_is_found_at_its_zeno_time_whatever_the_start_time(lam, L0):
+    # flows L0, L0, lam L0, lam L0, ...: t* = 2 L0 / (1 - lam) after the start, from t = 0 or 1e6
+    H = _paired_flows(lambda L: lam * L)
+    tz = 2.0 * L0 / (1.0 - lam)
+    a = solve(H, [0.0, L0, 0.0], (0.0, 10 * tz))
+    b = solve(H, [0.0, L0, 0.0], (1e6, 1e6 + 10 * tz))
+    assert a.termination is TC.ZENO and "in pairs" in a.message
+    assert (b.termination, b.jump_count) == (a.termination, a.jump_count)
+    assert a.zeno_time == pytest.approx(tz, rel=1e-6) and b.zeno_time - 1e6 == pytest.approx(tz, rel=1e-5)
