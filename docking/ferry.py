@@ -163,6 +163,11 @@ class FerryPlan:
         if config.get("scale", 1.0) != 1.0:
             raise ConfigError("scale", "the ferry scenario is written at the vessel's own scale; "
                               "scale must be 1 (a Froude-scaled ferry is not tested yet)")
+        if config["quay"]["model"] == "hull":
+            raise ConfigError("quay.model", "the ferry's controller and metrics measure from the vessel's "
+                                            "reference point, so the hull model is not supported for the "
+                                            "ferry (a hull starts half a beam into quay A); use step, rigid "
+                                            "or fender")
         f = config["ferry"]
         deg = math.radians
         walls = tuple(tuple(Wall(point=tuple(f[f"quay_{q}"]), beta=deg(b)) for b in f[f"beta_{q}"])

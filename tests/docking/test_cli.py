@@ -125,6 +125,7 @@ CORPUS = [
     (["run", "s1_unb1_reset05", "--set", "=3"], "--set: expects KEY=VALUE with a scenario key before '='"),
     (["run", "s1_unb1_reset05", "--set", "vessel.preset=psv"], "vessel.preset: psv is 68.25 m long"),
     (["run", "s1_unb1_reset05", "--set", "wind=3"], "wind: is a table"),
+    (["run", "ferry_shuttle", "--set", "quay.model=hull"], "quay.model: the ferry's controller and metrics"),
     (["run", "s1_unb1_reset05", "--set", "wind.speed=nan"], "wind.speed: must be finite"),
     (["run", "s1_unb1_reset05", "--set", "wind.seed=-1"], "wind.seed: must be a non-negative integer"),
     (["run", "../../etc/passwd"], "scenario: no such file"),
