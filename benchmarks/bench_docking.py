@@ -11,6 +11,12 @@ jumps and about as many steps on maps that cost next to nothing (what no model, 
 removes), beside the case in the same run.
 
     python benchmarks/bench_docking.py [--quick] [--seeds K]
+    python benchmarks/bench_docking.py --against TREE [--pairs K]
+
+``--against TREE`` times only the thesis case, in fresh processes, alternating this checkout with the
+checkout TREE of another commit (``git worktree add /tmp/old <commit>``), and prints both and their
+ratio: the baseline of a change measured in the same run (issue 12's seventh session compared the
+code at the issue's filing, e87b0c2, this way).
 
 Python's hash seed moves a solve's instruction count by about 0.7 % (docs/envelopes.md, Cost), so
 one process's timing of the thesis case carries that spread: ``--seeds K`` also times it in K fresh
@@ -130,11 +136,48 @@ def hash_seed_spread(k, name=THESIS_CASE, repeat=5):
     return out
 
 
+#: The timing a child process runs in a checkout of another commit (``--against``): only names every
+#: version has had (``scenario.load``, ``closed_loop.build``, ``loop.solve``), so an old tree runs it.
+_CHILD = """
+import sys, time
+from docking import closed_loop, scenario
+loop = closed_loop.build(scenario.load(sys.argv[1]))
+loop.solve()
+best = float("inf")
+for _ in range(int(sys.argv[2])):
+    t0 = time.process_time()
+    loop.solve()
+    best = min(best, time.process_time() - t0)
+print(best * 1e3)
+"""
+
+
+def against(tree, pairs, name=THESIS_CASE, repeat=7):
+    """CPU ms (best of ``repeat``) of ``name`` in fresh processes, alternating this checkout and the
+    checkout ``tree`` (another commit, e.g. ``git worktree add /tmp/old <commit>``) ``pairs`` times:
+    ``(this tree's ms list, tree's ms list)``, a baseline measured in the same run."""
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    out = ([], [])
+    for _ in range(pairs):
+        for k, root in enumerate((here, tree)):
+            env = dict(os.environ, PYTHONPATH=os.path.abspath(root))
+            r = subprocess.run([sys.executable, "-c", _CHILD, name, str(repeat)], cwd=root, env=env,
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                raise SystemExit(f"bench_docking: --against {tree}: the child failed: "
+                                 f"{(r.stderr.strip().splitlines() or ['?'])[-1]}")
+            out[k].append(float(r.stdout.split()[-1]))
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one repeat, fewer cases")
     ap.add_argument("--seeds", type=int, default=0, metavar="K",
                     help=f"also time {THESIS_CASE} in K processes with PYTHONHASHSEED 0..K-1")
+    ap.add_argument("--against", metavar="TREE",
+                    help=f"only time {THESIS_CASE} here and in the checkout TREE (another commit), alternated")
+    ap.add_argument("--pairs", type=int, default=3, metavar="K", help="alternated pairs for --against (3)")
     ap.add_argument("--one", metavar="NAME", help=argparse.SUPPRESS)      # a --seeds child: print CPU ms
     ap.add_argument("--repeat", type=int, default=5, help=argparse.SUPPRESS)
     a = ap.parse_args()
@@ -143,6 +186,18 @@ def main():
         return
     if a.seeds < 0:
         raise SystemExit(f"bench_docking: --seeds must be >= 0, got {a.seeds}")
+    if a.against is not None:
+        if not os.path.isdir(os.path.join(a.against, "docking")):
+            raise SystemExit(f"bench_docking: --against must be a checkout holding docking/, got {a.against!r}")
+        if a.pairs < 1:
+            raise SystemExit(f"bench_docking: --pairs must be >= 1, got {a.pairs}")
+        mine, theirs = against(a.against, a.pairs)
+        print(f"{THESIS_CASE}, CPU ms (best of 7, fresh processes, {a.pairs} alternated pairs)")
+        print(f"  this checkout : {min(mine):7.1f} - {max(mine):7.1f}  ({', '.join(f'{v:.1f}' for v in mine)})")
+        print(f"  {a.against:14s}: {min(theirs):7.1f} - {max(theirs):7.1f}  "
+              f"({', '.join(f'{v:.1f}' for v in theirs)})")
+        print(f"  ratio (best / best): {min(mine) / min(theirs):.3f}  (< 1: this checkout is faster)")
+        return
     rep = 1 if a.quick else 3
     print(f"PYTHONHASHSEED of this process: {os.environ.get('PYTHONHASHSEED', 'random')}")
     names = [n for n, _ in scenario.list_scenarios()]

@@ -20,6 +20,9 @@ memory of one run (tracemalloc peak).
 ``--skip-real`` / ``--skip-fake`` leave a part out. With ``--workers 2`` part 2 adds the default
 levers on 1 worker (the throughput curve over workers).
 
+``--against TREE`` runs only the README figure's envelope command, here and then in the checkout
+TREE of another commit (``git worktree add /tmp/old <commit>``), and prints both walls and run counts.
+
 Part 3 (``--figure``): the README figure's whole envelope (5 methods x 36 directions, tol 0.1 m/s),
 levers on, and with ``--figure-baseline`` also off, with ``--figure-no-group`` also on but without
 grouping the methods of one wind point into one job, measured in the same run.
@@ -70,7 +73,12 @@ def main(argv=None):
                          "job (docking.envelope.fast.GROUP_DEPARTURES = False)")
     ap.add_argument("--figure-step", type=float, default=10.0,
                     help="part 3: direction step, deg (10: the figure, 539 runs; 5: 72 directions, ~1,085 runs)")
+    ap.add_argument("--against", metavar="TREE",
+                    help="only run the README figure's envelope command (docking envelope, 539 runs) here and "
+                         "in the checkout TREE of another commit, one after the other: wall and runs of each")
     a = ap.parse_args(argv)
+    if a.against is not None:
+        return against(a.against, a.workers)
     print(f"CPUs available: {len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()}; "
           f"PYTHONHASHSEED {os.environ.get('PYTHONHASHSEED', 'random')} (the workers inherit it)")
 
@@ -100,6 +108,42 @@ def main(argv=None):
         real(a)
     if a.figure:
         figure(a)
+
+
+#: The README figure's envelope as a command line: every version of the CLI since the figure takes it.
+FIGURE_ARGS = ["envelope", BASE, "--operation", "unberthing", "--methods",
+               "UNB1:0.5,UNB1:0.1,UNB1:adaptive,UNB2:SW1,UNB2:SW1:ff", "--directions", "0:360:10", "--speeds",
+               "0:6", "--tol", "0.1", "--no-progress"]
+
+
+def against(tree, workers):
+    """The figure's envelope command (``FIGURE_ARGS``) in this checkout, then in the checkout ``tree``
+    (another commit), each in a fresh process with its own database: a baseline measured in the
+    same run. Prints the wall time and the number of runs of each and their ratio."""
+    import sqlite3
+    import subprocess
+    if not os.path.isdir(os.path.join(tree, "docking")):
+        raise SystemExit(f"bench_envelope: --against must be a checkout holding docking/, got {tree!r}")
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        for k, root in enumerate((here, tree)):
+            db, out = os.path.join(d, f"{k}.db"), os.path.join(d, f"out{k}")
+            env = dict(os.environ, PYTHONPATH=os.path.abspath(root))
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-m", "docking.cli", *FIGURE_ARGS, "--workers", str(workers),
+                                "--db", db, "--out", out], cwd=root, env=env, capture_output=True, text=True)
+            wall = time.perf_counter() - t0
+            if r.returncode != 0:
+                raise SystemExit(f"bench_envelope: --against: the envelope failed in {root}: "
+                                 f"{(r.stderr.strip().splitlines() or ['?'])[-1]}")
+            with sqlite3.connect(db) as c:
+                runs = c.execute("select count(*) from runs").fetchone()[0]
+            rows.append((os.path.abspath(root) if k else "this checkout", wall, runs))
+    print(f"the README figure's envelope (docking {' '.join(FIGURE_ARGS)} --workers {workers})")
+    for name, wall, runs in rows:
+        print(f"  {name:40s} {wall:7.1f} s wall, {runs:5d} runs, {1000 * wall / runs:6.1f} s per 1,000 runs")
+    print(f"  wall ratio: {rows[0][1] / rows[1][1]:.3f}  (< 1: this checkout is faster)")
 
 
 #: The README's unberthing rose (docs/envelopes.md): 5 methods x 36 directions, tol 0.1 m/s.
