@@ -72,7 +72,12 @@ Non-finite values and failures
     ``max(|x_start|, atol/rtol)``: a finite-time escape such as ``x' = x^2``),
     NONFINITE otherwise; a step-size collapse in the ODE solver ends STALL (or
     BLOWUP when escaping); other solver failures SOLVER_FAILED with scipy's
-    message. Exceptions raised by the user's maps propagate unchanged, with a
+    message. A guard of C or D that returns NaN, at a scan sample or where an
+    event is located, ends NONFINITE naming the set, at the step's last sample
+    where both guards were numbers (no jump is taken from a point the guard
+    cannot place). On ``t_span=(t0, inf)`` a run that nothing ends grows its
+    step until time overflows: NONFINITE, "time overflowed the float range".
+    Exceptions raised by the user's maps propagate unchanged, with a
     note (PEP 678) naming the map, t, j and x.
 """
 
