@@ -836,6 +836,20 @@ class _Ensemble:
         out[nan_met] = np.nan
         return out
 
+    def _pair_rate(self, mm):
+        """solver._Run._pair_rate for member ``mm``: the per-pair rate of its last 2 _PAIR_SPAN + 1
+        flows of a length if they shrink at one geometric rate, else None."""
+        R2 = 2 * _PAIR_SPAN + 1
+        cnt = int(self.z2_count[mm])
+        if cnt < R2:
+            return None
+        ring = self.z2_ring[mm]
+        first, mid, last = float(ring[cnt % R2]), float(ring[(cnt - 1 - _PAIR_SPAN) % R2]), float(ring[(cnt - 1) % R2])
+        if not (first > 0 and mid > 0):
+            return None
+        rho = (last / first) ** (1.0 / _PAIR_SPAN)
+        return rho if rho <= 0.999 ** 2 and _steady_trend(mid / first, last / mid) else None
+
     # -- jumps ----------------------------------------------------------------------------
     def _jump(self, rows, gd_before):
         """Jump the given members (``gd_before``: the jump guard's parts at their states); return
@@ -900,8 +914,11 @@ class _Ensemble:
         run2 = np.where(cont2, self.z2_run[rows] + 1, 1)
         self.z2_run[rows] = run2
         self.z2_start[rows] = np.where(cont2, self.z2_start[rows], t - L)
-        self.z2_ring[rows, cnt % R2] = L
-        self.z2_count[rows] = cnt + 1
+        # the trend is read on flows of a length (a burst adds none), as in solver._Run._zeno
+        rz = rows[~zero]
+        self.z2_ring[rz, cnt[~zero] % R2] = L[~zero]
+        cnt = np.where(zero, cnt, cnt + 1)             # the count of flows of a length, now
+        self.z2_count[rows] = cnt
         out = np.zeros(rows.size, dtype=bool)
         t_star = t.copy()
         msgs = [""] * rows.size
@@ -916,6 +933,10 @@ class _Ensemble:
                     out[k] = True
                     msgs[k] = (f"accumulation of jumps: {int(run[k])} shrinking flows reached numerically zero "
                                "length at t")
+                elif int(run2[k]) - burst >= 2 * _ZENO_MIN_RUN and self._pair_rate(mm) is not None:
+                    out[k] = True
+                    msgs[k] = (f"accumulation of jumps: {int(run2[k]) - burst} flows contracting in pairs reached "
+                               "numerically zero length at t")
                 elif burst >= self.zeno_jumps and key in seen:
                     out[k] = True
                     msgs[k] = f"chattering: a burst of {burst} instantaneous jumps with a repeating state"
@@ -944,25 +965,18 @@ class _Ensemble:
                     t_star[i] = t[i] + rest[k]
                     msgs[i] = (f"accumulation of jumps: {int(run[i])} contracting flows (ratio {ratio[k]:.4g}), "
                                f"{rest[k]:.3g} left to the Zeno time")
-            cand2 = nz & ~out & (run2 >= 2 * _ZENO_MIN_RUN) & (cnt + 1 >= R2)
-            if cand2.any():
-                q = np.nonzero(cand2)[0]
-                rq = rows[q]
-                first = self.z2_ring[rq, (cnt[q] + 1) % R2]
-                mid = self.z2_ring[rq, (cnt[q] - _PAIR_SPAN) % R2]
-                prev = self.z2_ring[rq, (cnt[q] - 1) % R2]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    rho = np.where(first > 0, (L[q] / np.where(first > 0, first, 1.0)) ** (1.0 / _PAIR_SPAN), np.inf)
-                    rest = (L[q] + prev) * rho / (1.0 - rho)
-                z = (first > 0) & (mid > 0) & (rho <= 0.999 ** 2) & (rest <= self.zeno_ratio * (t[q] - self.z2_start[rq]))
-                for k in np.nonzero(z)[0].tolist():
-                    if not _steady_trend(float(mid[k] / first[k]), float(L[q[k]] / mid[k])):
-                        continue
-                    i = int(q[k])
+            cand2 = nz & ~out & (run2 >= 2 * _ZENO_MIN_RUN) & (cnt >= R2)
+            for i in np.nonzero(cand2)[0].tolist():
+                mm = int(rows[i])
+                rho = self._pair_rate(mm)
+                if rho is None:
+                    continue
+                rest = (L[i] + self.z2_ring[mm, (cnt[i] - 2) % R2]) * rho / (1.0 - rho)
+                if rest <= self.zeno_ratio * (t[i] - self.z2_start[mm]):
                     out[i] = True
-                    t_star[i] = t[i] + rest[k]
+                    t_star[i] = t[i] + rest
                     msgs[i] = (f"accumulation of jumps: {int(run2[i])} flows contracting in pairs (ratio "
-                               f"{rho[k]:.4g} a pair), {rest[k]:.3g} left to the Zeno time")
+                               f"{rho:.4g} a pair), {rest:.3g} left to the Zeno time")
         if out.any():
             r = rows[out]
             self._end(r, TerminationCause.ZENO,
@@ -1088,7 +1102,7 @@ def _illinois(g, a, b, ga, gb, crossed, tol=np.inf):
     b_pos = gb > 0.0
     out = np.full(m, np.nan)
     open_ = np.ones(m, dtype=bool)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for _ in range(300):
             open_ &= (b - a) > xtol
             if not open_.any():

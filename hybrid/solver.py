@@ -532,9 +532,10 @@ class _Run:
         else:
             self._pair_n = 1
             self._pair_start = t - L
-        pairs.append(L)
-        if len(pairs) > 2 * _PAIR_SPAN + 1:
-            del pairs[0]
+        if not zero:                 # the trend is read on flows of a length (a burst adds none)
+            pairs.append(L)
+            if len(pairs) > 2 * _PAIR_SPAN + 1:
+                del pairs[0]
         if self.zeno_time is not None:
             self._recent.append(t)
             if len(self._recent) > self.zeno_jumps:
@@ -548,6 +549,9 @@ class _Run:
             if self._run_n - self._burst >= _ZENO_MIN_RUN:
                 return (f"accumulation of jumps: {self._run_n} shrinking flows reached "
                         f"numerically zero length at t"), t
+            if self._pair_n - self._burst >= 2 * _ZENO_MIN_RUN and self._pair_rate() is not None:
+                return (f"accumulation of jumps: {self._pair_n - self._burst} flows contracting in pairs "
+                        f"reached numerically zero length at t"), t
             if self._burst >= self.zeno_jumps and key in self._burst_seen:
                 return f"chattering: a burst of {self._burst} instantaneous jumps with a repeating state", t
             if self._burst >= 100 * self.zeno_jumps:
@@ -566,16 +570,26 @@ class _Run:
                     if rest <= self.zeno_ratio * (t - self._run_start):
                         return (f"accumulation of jumps: {self._run_n} contracting flows (ratio {r:.4g}), "
                                 f"{rest:.3g} left to the Zeno time"), t + rest
-        if self._pair_n >= 2 * _ZENO_MIN_RUN and len(pairs) == 2 * _PAIR_SPAN + 1:
-            first, mid = pairs[0], pairs[_PAIR_SPAN]
-            if first > 0 and mid > 0:
-                rho = (L / first) ** (1.0 / _PAIR_SPAN)          # per pair of flows
-                if rho <= 0.999 ** 2 and _steady_trend(mid / first, L / mid):
-                    rest = (L + pairs[-2]) * rho / (1.0 - rho)
-                    if rest <= self.zeno_ratio * (t - self._pair_start):
-                        return (f"accumulation of jumps: {self._pair_n} flows contracting in pairs (ratio "
-                                f"{rho:.4g} a pair), {rest:.3g} left to the Zeno time"), t + rest
+        if self._pair_n >= 2 * _ZENO_MIN_RUN:
+            rho = self._pair_rate()
+            if rho is not None:
+                rest = (L + pairs[-2]) * rho / (1.0 - rho)
+                if rest <= self.zeno_ratio * (t - self._pair_start):
+                    return (f"accumulation of jumps: {self._pair_n} flows contracting in pairs (ratio "
+                            f"{rho:.4g} a pair), {rest:.3g} left to the Zeno time"), t + rest
         return None
+
+    def _pair_rate(self):
+        """The per-pair rate of the last ``2 _PAIR_SPAN + 1`` flows of a length, if they shrink at
+        one geometric rate (:func:`_steady_trend` over both halves) by at least 0.999 a flow; else None."""
+        pairs = self._pair_flows
+        if len(pairs) < 2 * _PAIR_SPAN + 1:
+            return None
+        first, mid, last = pairs[0], pairs[_PAIR_SPAN], pairs[-1]
+        if not (first > 0 and mid > 0):
+            return None
+        rho = (last / first) ** (1.0 / _PAIR_SPAN)
+        return rho if rho <= 0.999 ** 2 and _steady_trend(mid / first, last / mid) else None
 
     # -- main loop ---------------------------------------------------------------
     def execute(self, x0, x_minus0=None):

@@ -544,3 +544,33 @@ def test_the_paired_zeno_rule_as_hybrid_solve():
             assert s.zeno_time == pytest.approx(2.0 / (1.0 - q), rel=1e-9)
         else:
             assert s.termination is TC.T_END
+
+
+def test_the_paired_rule_far_from_t0_as_hybrid_solve():
+    # from t = 1e6: halving pairs of a 0.004 s run end by the paired rule at numerically zero length;
+    # a 0.16 s run at 0.75 a pair shrinks below the resolution first and ends by the burst rule
+    def f(X, t, j, p):
+        out = np.zeros_like(X)
+        out[:, 0] = 1.0
+        return out
+
+    def g(X, t, j, p):
+        Y = X.copy()
+        Y[:, 0] = 0.0
+        Y[:, 1] = X[:, 1] * np.where(X[:, 2] > 0.5, p[:, 0], 1.0)
+        Y[:, 2] = 1.0 - X[:, 2]
+        return Y
+
+    H = hybrid.VectorizedSystem(flow_map=f, jump_map=g, jump_guard=lambda X, t, j, p: X[:, 1] - X[:, 0])
+    cases = [(0.5, 0.001), (0.75, 0.02), (0.75, 0.1)]
+    sols = hybrid.solve_ensemble(H, [[0.0, L0, 0.0] for _, L0 in cases], (1e6, 1e6 + 5.0),
+                                 p=[[lam] for lam, _ in cases])
+    for (lam, L0), s in zip(cases, sols):
+        one = hybrid.solve(hybrid.HybridSystem(lambda x, q=lam: f(x[None], 0, 0, None)[0],
+                                               lambda x, q=lam: g(x[None], 0, 0, np.array([[q]]))[0],
+                                               jump_set=Sublevel(lambda x: x[1] - x[0])),
+                           [0.0, L0, 0.0], (1e6, 1e6 + 5.0))
+        assert (s.termination, s.jump_count) == (one.termination, one.jump_count) and s.termination is TC.ZENO
+        assert s.message.split(";")[0] == one.message.split(";")[0]
+    assert "reached numerically zero length" in sols[0].message and "burst" in sols[1].message
+    assert "contracting in pairs" in sols[2].message

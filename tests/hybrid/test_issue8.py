@@ -587,9 +587,12 @@ def test_a_slow_run_of_pairs_that_ends_in_a_few_short_flows_is_not_zeno():
 
 
 @settings(max_examples=15, deadline=None)
-@given(lam=st.floats(0.3, 0.9), L0=st.floats(0.01, 10.0))
+@given(lam=st.floats(0.3, 0.9), L0=st.floats(0.1, 10.0))
 def test_paired_accumulation_is_found_at_its_zeno_time_whatever_the_start_time(lam, L0):
-    # flows L0, L0, lam L0, lam L0, ...: t* = 2 L0 / (1 - lam) after the start, from t = 0 or 1e6
+    # flows L0, L0, lam L0, lam L0, ...: t* = 2 L0 / (1 - lam) after the start, from t = 0 or 1e6.
+    # L0 >= 0.1: at t = 1e6 a shorter accumulation (lam 0.75, L0 0.0156: 0.125 s) shrinks by less
+    # than 64 spacings of t a pair before its trend is read, and only the burst rule ends it
+    # (docs/hybrid.md, Known limits)
     H = _paired_flows(lambda L: lam * L)
     tz = 2.0 * L0 / (1.0 - lam)
     a = solve(H, [0.0, L0, 0.0], (0.0, 10 * tz))
