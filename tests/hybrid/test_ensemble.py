@@ -516,28 +516,39 @@ def test_a_guard_that_is_nan_only_where_a_member_jumps_ends_that_member_nonfinit
     assert sols[2].termination is hybrid.TerminationCause.T_END and sols[2].jump_times == pytest.approx([1.0], abs=1e-12)
 
 
+def _paired_flow(X, t, j, p):
+    out = np.zeros_like(X)
+    out[:, 0] = 1.0
+    return out
+
+
+def _paired_jump(X, t, j, p):
+    Y = X.copy()
+    Y[:, 0] = 0.0
+    Y[:, 1] = X[:, 1] * np.where(X[:, 2] > 0.5, p[:, 0], 1.0)
+    Y[:, 2] = 1.0 - X[:, 2]
+    return Y
+
+
+#: flows L, L, p L, p L, ...: (tau, L, parity), a jump at tau >= L shrinks L by p every second time
+PAIRED = hybrid.VectorizedSystem(flow_map=_paired_flow, jump_map=_paired_jump,
+                                 jump_guard=lambda X, t, j, p: X[:, 1] - X[:, 0])
+
+
+def _paired_alone(q, L0, t_span):
+    """The same member as one hybrid.solve."""
+    H = hybrid.HybridSystem(lambda x: _paired_flow(x[None], 0, 0, None)[0],
+                            lambda x: _paired_jump(x[None], 0, 0, np.array([[q]]))[0],
+                            jump_set=Sublevel(lambda x: x[1] - x[0]))
+    return hybrid.solve(H, [0.0, L0, 0.0], t_span)
+
+
 def test_the_paired_zeno_rule_as_hybrid_solve():
-    # flows L, L, p L, p L, ... (p = 0.8, 0.5: Zeno at 2 / (1 - p)); p = 1: periodic, not Zeno
-    def f(X, t, j, p):
-        out = np.zeros_like(X)
-        out[:, 0] = 1.0
-        return out
-
-    def g(X, t, j, p):
-        Y = X.copy()
-        Y[:, 0] = 0.0
-        Y[:, 1] = X[:, 1] * np.where(X[:, 2] > 0.5, p[:, 0], 1.0)
-        Y[:, 2] = 1.0 - X[:, 2]
-        return Y
-
-    H = hybrid.VectorizedSystem(flow_map=f, jump_map=g, jump_guard=lambda X, t, j, p: X[:, 1] - X[:, 0])
+    # p = 0.8, 0.5: Zeno at 2 / (1 - p); p = 1: periodic, not Zeno
     ps = [0.8, 0.5, 1.0]
-    sols = hybrid.solve_ensemble(H, np.tile([0.0, 1.0, 0.0], (3, 1)), (0.0, 20.0), p=[[q] for q in ps])
+    sols = hybrid.solve_ensemble(PAIRED, np.tile([0.0, 1.0, 0.0], (3, 1)), (0.0, 20.0), p=[[q] for q in ps])
     for q, s in zip(ps, sols):
-        one = hybrid.solve(hybrid.HybridSystem(lambda x, q=q: f(x[None], 0, 0, None)[0],
-                                               lambda x, q=q: g(x[None], 0, 0, np.array([[q]]))[0],
-                                               jump_set=Sublevel(lambda x: x[1] - x[0])),
-                           [0.0, 1.0, 0.0], (0.0, 20.0))
+        one = _paired_alone(q, 1.0, (0.0, 20.0))
         assert s.termination is one.termination and s.jump_count == one.jump_count
         if q < 1:
             assert s.termination is TC.ZENO and "contracting in pairs" in s.message
@@ -549,27 +560,11 @@ def test_the_paired_zeno_rule_as_hybrid_solve():
 def test_the_paired_rule_far_from_t0_as_hybrid_solve():
     # from t = 1e6: halving pairs of a 0.004 s run end by the paired rule at numerically zero length;
     # a 0.16 s run at 0.75 a pair shrinks below the resolution first and ends by the burst rule
-    def f(X, t, j, p):
-        out = np.zeros_like(X)
-        out[:, 0] = 1.0
-        return out
-
-    def g(X, t, j, p):
-        Y = X.copy()
-        Y[:, 0] = 0.0
-        Y[:, 1] = X[:, 1] * np.where(X[:, 2] > 0.5, p[:, 0], 1.0)
-        Y[:, 2] = 1.0 - X[:, 2]
-        return Y
-
-    H = hybrid.VectorizedSystem(flow_map=f, jump_map=g, jump_guard=lambda X, t, j, p: X[:, 1] - X[:, 0])
     cases = [(0.5, 0.001), (0.75, 0.02), (0.75, 0.1)]
-    sols = hybrid.solve_ensemble(H, [[0.0, L0, 0.0] for _, L0 in cases], (1e6, 1e6 + 5.0),
+    sols = hybrid.solve_ensemble(PAIRED, [[0.0, L0, 0.0] for _, L0 in cases], (1e6, 1e6 + 5.0),
                                  p=[[lam] for lam, _ in cases])
     for (lam, L0), s in zip(cases, sols):
-        one = hybrid.solve(hybrid.HybridSystem(lambda x, q=lam: f(x[None], 0, 0, None)[0],
-                                               lambda x, q=lam: g(x[None], 0, 0, np.array([[q]]))[0],
-                                               jump_set=Sublevel(lambda x: x[1] - x[0])),
-                           [0.0, L0, 0.0], (1e6, 1e6 + 5.0))
+        one = _paired_alone(lam, L0, (1e6, 1e6 + 5.0))
         assert (s.termination, s.jump_count) == (one.termination, one.jump_count) and s.termination is TC.ZENO
         assert s.message.split(";")[0] == one.message.split(";")[0]
     assert "reached numerically zero length" in sols[0].message and "burst" in sols[1].message
