@@ -110,12 +110,6 @@ def main(argv=None):
         figure(a)
 
 
-#: The README figure's envelope as a command line: every version of the CLI since the figure takes it.
-FIGURE_ARGS = ["envelope", BASE, "--operation", "unberthing", "--methods",
-               "UNB1:0.5,UNB1:0.1,UNB1:adaptive,UNB2:SW1,UNB2:SW1:ff", "--directions", "0:360:10", "--speeds",
-               "0:6", "--tol", "0.1", "--no-progress"]
-
-
 def against(tree, workers):
     """The figure's envelope command (``FIGURE_ARGS``) in this checkout, then in the checkout ``tree``
     (another commit), each in a fresh process with its own database: a baseline measured in the
@@ -150,6 +144,11 @@ def against(tree, workers):
 FIGURE = dict(base=BASE, directions_deg=[float(d) for d in range(0, 360, 10)],
               methods="UNB1:0.5,UNB1:0.1,UNB1:adaptive,UNB2:SW1,UNB2:SW1:ff", speeds=(0.0, 6.0), tol=0.1,
               check_below=1)                    # the CLI's default, as the figure was made
+
+#: ``FIGURE`` as a command line (``--against``): every version of the CLI since the figure takes it.
+FIGURE_ARGS = ["envelope", FIGURE["base"], "--operation", "unberthing", "--methods", FIGURE["methods"],
+               "--directions", "0:360:10", "--speeds", "{:g}:{:g}".format(*FIGURE["speeds"]),
+               "--tol", f"{FIGURE['tol']:g}", "--no-progress"]
 
 
 def figure(a):
