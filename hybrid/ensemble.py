@@ -554,7 +554,20 @@ class _Ensemble:
             rows, t, X, j, h_abs = rows[keep], t[keep], X[keep], j[keep], h_abs[keep]
             if not rows.size:
                 return
-        t_new = t + h_abs
+        with np.errstate(over="ignore"):
+            t_new = t + h_abs
+        over = ~np.isfinite(t_new)
+        if over.any():
+            # t_span=(t0, inf) and nothing ended the member: its step grew until time overflowed
+            r = rows[over]
+            self._end(r, TerminationCause.NONFINITE,
+                      [f"time overflowed the float range (t_span ends at inf and nothing ended the run first: "
+                       f"give j_max or max_steps) after t={self.t[m]:.17g}, j={self.j[m]}, x={self.X[m].tolist()}"
+                       for m in r.tolist()])
+            keep = ~over
+            rows, t, X, j, h_abs, t_new = rows[keep], t[keep], X[keep], j[keep], h_abs[keep], t_new[keep]
+            if not rows.size:
+                return
         t_new = np.where(t_new > self.tf, self.tf, t_new)
         h = t_new - t
         hc = h[:, None]
@@ -608,7 +621,8 @@ class _Ensemble:
         fa = np.where(self.rejected[ra], np.minimum(1.0, fa), fa)
         self.rejected[ra] = False
         ha = h[acc]
-        self.h[ra] = ha * fa
+        with np.errstate(over="ignore"):          # t_span=(t0, inf): caught as a time overflow above
+            self.h[ra] = ha * fa
         self.nsteps[ra] += 1
         X, t, j, t_new, Y_new = X[acc], t[acc], j[acc], t_new[acc], Y_new[acc]
         K = K[:, acc]

@@ -3,6 +3,7 @@
 import collections
 import math
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -569,3 +570,18 @@ def test_the_paired_rule_far_from_t0_as_hybrid_solve():
         assert s.message.split(";")[0] == one.message.split(";")[0]
     assert "reached numerically zero length" in sols[0].message and "burst" in sols[1].message
     assert "contracting in pairs" in sols[2].message
+
+
+def test_an_unbounded_horizon_that_nothing_ends_says_time_overflowed():
+    # x' = 1 on t_span=(0, inf), no jumps: the step grew tenfold a step until t + h overflowed; the
+    # ensemble then looped for ever on t = inf (hybrid.solve ended NONFINITE after 311 steps)
+    H = hybrid.VectorizedSystem(flow_map=lambda X, t, j, p: np.ones_like(X), jump_map=lambda X, t, j, p: X,
+                                jump_guard=lambda X, t, j, p: np.full(len(X), 1.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sols = hybrid.solve_ensemble(H, [[1.0], [2.0]], (0.0, math.inf))
+    one = hybrid.solve(hybrid.HybridSystem(lambda x: np.array([1.0]), lambda x: x), [1.0], (0.0, math.inf))
+    for s in sols:
+        assert s.termination is TC.NONFINITE and "time overflowed the float range" in s.message
+        assert s.nsteps < 1000 and 1e300 < s.t_final < math.inf
+    assert sols[0].t_final == pytest.approx(one.t_final, rel=1e-6)
