@@ -164,6 +164,14 @@ class _NanGuard(Exception):
         self.which, self.t, self.y = which, t, y
 
 
+def _guard_number(h, y, t, j, which):
+    """The guard ``h`` of ``which`` set at ``(y, t, j)`` as a float; :class:`_NanGuard` if it is NaN."""
+    v = float(h(y, t, j))
+    if v != v:
+        raise _NanGuard(which, t, y)
+    return v
+
+
 def _note(exc, what, t, j, x):
     """Add a PEP 678 note naming the map and the hybrid time and state; the exception itself is kept."""
     try:
@@ -976,8 +984,7 @@ class _Run:
                         if check_c:
                             vc = hc(yi, ti, j)
                             if vc != vc:           # NaN: neither in C nor out of it; never flow on
-                                return self._nan_guard("flow_set", t_prev, y_prev, x0, j, ti, yi,
-                                                       seg_t, seg_x, seg_dense)
+                                raise _NanGuard("flow_set", ti, yi)
                             c_cross = vc > 0.0
                         else:
                             c_cross = False
@@ -986,8 +993,7 @@ class _Run:
                         if check_d:
                             vd = hd(yi, ti, j)
                             if vd != vd:
-                                return self._nan_guard("jump_set", t_prev, y_prev, x0, j, ti, yi,
-                                                       seg_t, seg_x, seg_dense)
+                                raise _NanGuard("jump_set", ti, yi)
                             vd_at_prev, vd_prev = vd_prev, vd
                             if d_outside:
                                 if vd <= 0.0:
@@ -1036,8 +1042,9 @@ class _Run:
                 if stop is not None and self._stopped(y_new, t_new, j):
                     return (_F_END, t_new, seg_x[-1], self._stop_cause(t_new, j))
         except _NanGuard as e:
-            # met while locating an event after the sample t_prev (whose guards were numbers); a
-            # grazing search reaches back into the previous step: end before the NaN point then
+            # met at a scan sample or while locating an event after the sample t_prev (whose guards
+            # were numbers); a grazing search reaches back into the previous step: end before the
+            # NaN point then
             if e.t <= t_prev:
                 if self.keep_dense and len(seg_dense) == len(seg_t):
                     seg_dense.pop()
@@ -1070,11 +1077,7 @@ class _Run:
 
         def gfun(s):
             e = ev_left if s <= t_mid else ev_right
-            y = e(s)
-            v = float(h(y, s, j))
-            if v != v:
-                raise _NanGuard("jump_set", s, y)
-            return v
+            return _guard_number(h, e(s), s, j, "jump_set")
 
         lo, hi = a[0], c[0]
         if not hi > lo:
@@ -1098,23 +1101,17 @@ class _Run:
 
     def _outside_c(self, hc, ev, t, j):
         """Whether the flow at ``t`` (where it reaches D) is outside C by more than the tolerance."""
-        y = ev(t)
-        v = float(hc(y, t, j))
-        if v != v:
-            raise _NanGuard("flow_set", t, y)
-        return v > self.tol
+        return _guard_number(hc, ev(t), t, j, "flow_set") > self.tol
 
     def _locate(self, h, ev, ta, tb, j, rising, ga=None, gb=None):
         """Time in (ta, tb] where guard ``h`` along ``ev`` crosses 0 (rising: from <= 0 to > 0).
 
         ``ga``, ``gb``: the guard at ``ta`` and ``tb`` where the scan has evaluated it already."""
 
+        which = "flow_set" if rising else "jump_set"
+
         def gfun(s):
-            y = ev(s)
-            v = float(h(y, s, j))
-            if v != v:
-                raise _NanGuard("flow_set" if rising else "jump_set", s, y)
-            return v
+            return _guard_number(h, ev(s), s, j, which)
         ga = gfun(ta) if ga is None else float(ga)
         if (rising and ga >= 0.0) or (not rising and ga <= 0.0):
             # Only at a flow's start, which sits on the boundary (within tolerance): does the
