@@ -70,7 +70,7 @@ import numpy as np
 from .solution import FlowSegment, HybridSolution, TerminationCause
 # the constants of hybrid.solver's rules, with the same meaning (one definition)
 from .solver import (_CARRY, _ESCAPE, _PAIR_SPAN, _STALL_RATIO, _STALL_STEPS, _ZENO_MIN_RUN, _ZERO_ULPS,
-                     _check_span, _check_steps, _steady_trend)
+                     _check_span, _check_steps, _pair_rate_of)
 
 __all__ = ["VectorizedSystem", "solve_ensemble"]
 
@@ -858,11 +858,8 @@ class _Ensemble:
         if cnt < R2:
             return None
         ring = self.z2_ring[mm]
-        first, mid, last = float(ring[cnt % R2]), float(ring[(cnt - 1 - _PAIR_SPAN) % R2]), float(ring[(cnt - 1) % R2])
-        if not (first > 0 and mid > 0):
-            return None
-        rho = (last / first) ** (1.0 / _PAIR_SPAN)
-        return rho if rho <= 0.999 ** 2 and _steady_trend(mid / first, last / mid) else None
+        return _pair_rate_of(float(ring[cnt % R2]), float(ring[(cnt - 1 - _PAIR_SPAN) % R2]),
+                             float(ring[(cnt - 1) % R2]))
 
     # -- jumps ----------------------------------------------------------------------------
     def _jump(self, rows, gd_before):

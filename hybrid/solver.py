@@ -593,11 +593,7 @@ class _Run:
         pairs = self._pair_flows
         if len(pairs) < 2 * _PAIR_SPAN + 1:
             return None
-        first, mid, last = pairs[0], pairs[_PAIR_SPAN], pairs[-1]
-        if not (first > 0 and mid > 0):
-            return None
-        rho = (last / first) ** (1.0 / _PAIR_SPAN)
-        return rho if rho <= 0.999 ** 2 and _steady_trend(mid / first, last / mid) else None
+        return _pair_rate_of(pairs[0], pairs[_PAIR_SPAN], pairs[-1])
 
     # -- main loop ---------------------------------------------------------------
     def execute(self, x0, x_minus0=None):
@@ -1152,6 +1148,16 @@ class _Run:
 _RK_STATE = frozenset(("K", "K_extended", "_fun", "atol", "direction", "error_exponent", "f", "fun", "fun_single",
                        "fun_vectorized", "h_abs", "h_previous", "max_step", "n", "nfev", "njev", "nlu", "rtol",
                        "status", "t", "t_bound", "t_old", "vectorized", "y", "y_old"))
+
+
+def _pair_rate_of(first, mid, last):
+    """The paired Zeno rule's per-pair rate from a window's first, middle and last flow lengths
+    (``2 _PAIR_SPAN`` flows apart end to end), or None unless it shrinks by at least 0.999 a flow at
+    one geometric rate in both halves (:func:`_steady_trend`). Shared with ``hybrid.ensemble``."""
+    if not (first > 0 and mid > 0):
+        return None
+    rho = (last / first) ** (1.0 / _PAIR_SPAN)
+    return rho if rho <= 0.999 ** 2 and _steady_trend(mid / first, last / mid) else None
 
 
 def _steady_trend(q1, q2):
