@@ -781,12 +781,15 @@ class _Ensemble:
         m = rows.size
         nan_met = np.zeros(m, dtype=bool)     # rows whose guard was NaN at a point of the search
 
-        def g(idx, s):
-            v = guard(dense.take(idx).at_t(s), s, j[idx], rows[idx])
+        def seen(v, idx):
+            """``v``, the guard at rows ``idx``; a NaN among them marks its row."""
             bad = np.isnan(v)
             if bad.any():
                 nan_met[idx[bad]] = True
             return v
+
+        def g(idx, s):
+            return seen(guard(dense.take(idx).at_t(s), s, j[idx], rows[idx]), idx)
 
         def fill(v, idx, s):
             """Evaluate the guard into ``v`` where it is NaN (``v``: rows ``idx`` at times ``s``)."""
@@ -840,13 +843,8 @@ class _Ensemble:
             if q.size:
                 dq, jq, rq = dense.take(q), j[q], rows[q]
 
-                def gq(s):
-                    v = guard(dq.at_t(s), s, jq, rq)
-                    bad = np.isnan(v)
-                    if bad.any():
-                        nan_met[q[bad]] = True
-                    return v
-                out[q] = _illinois(gq, ta[q], tb[q], ga[q], gb, crossed=rising, tol=self.tol)
+                out[q] = _illinois(lambda s: seen(guard(dq.at_t(s), s, jq, rq), q), ta[q], tb[q], ga[q], gb,
+                                   crossed=rising, tol=self.tol)
         out[nan_met] = np.nan
         return out
 
